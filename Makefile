@@ -1,0 +1,51 @@
+# One entry point for the whole project. `make help` lists the targets.
+#
+#   make test      install what is missing, then run every test of the project (CI runs exactly this)
+#   make firmware  build the AVR firmware: build/firmware/firmware.elf and .hex, with flash/RAM use
+#   make bench     print the performance figures of every part
+#   make demo      the end-to-end cup-stacking demo through the emulated glove
+#
+# Each part keeps its own rules in a fragment next to its sources.
+
+SHELL := /bin/bash
+.DEFAULT_GOAL := help
+ROOT := $(abspath .)
+BUILD := $(ROOT)/build
+VENV := $(ROOT)/.venv
+PY := $(VENV)/bin/python
+export MUJOCO_GL ?= egl
+
+.PHONY: help bootstrap test bench demo protocol-check python-test
+
+help:
+	@echo "make test       install dependencies (apt, .venv) and run every test"
+	@echo "make firmware   build build/firmware/firmware.elf and .hex (prints flash and RAM use)"
+	@echo "make native-test  build and run the firmware's native unit tests (GoogleTest)"
+	@echo "make emulator   build the simavr hardware-in-the-loop emulator"
+	@echo "make bench      print the benchmark figures"
+	@echo "make demo       end-to-end demo: teleoperate, record, learn the ProMP, reproduce (report in reports/)"
+
+bootstrap:
+	@tools/bootstrap
+
+# The generated protocol files and the vectors must match docs/protocol/*.json.
+protocol-check: bootstrap
+	@$(PY) tools/protocol_codegen.py --check
+	@$(PY) tools/protocol_vectors.py --check
+	@echo "protocol: generated files and vectors are up to date"
+
+include firmware/firmware.mk
+include emulator/emulator.mk
+-include clients/clients.mk
+
+python-test: bootstrap firmware emulator
+	$(PY) -m pytest -q
+
+test: bootstrap protocol-check native-test firmware emulator python-test $(CLIENT_TESTS)
+	@echo "make test: all suites passed"
+
+bench: bootstrap firmware emulator
+	$(PY) -m glove.bench
+
+demo: bootstrap firmware emulator
+	$(PY) -m glove.demo

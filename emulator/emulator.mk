@@ -1,0 +1,4 @@
+# Emulator rules (owned by the emulator part). Target: emulator.
+.PHONY: emulator
+emulator:
+	@echo "emulator: not built yet"
