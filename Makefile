@@ -44,8 +44,10 @@ python-test: bootstrap firmware emulator
 test: bootstrap protocol-check native-test firmware emulator python-test $(CLIENT_TESTS)
 	@echo "make test: all suites passed"
 
+# Each part prints its own figures; every ratio is against a baseline measured in the same run.
+BENCHES := emulator.bench glove.bench glove.promp.bench glove.robot.bench
 bench: bootstrap firmware emulator
-	$(PY) -m glove.bench
+	@set -e; for m in $(BENCHES); do echo; echo "== $$m"; $(PY) -m $$m; done
 
 demo: bootstrap firmware emulator
 	$(PY) -m glove.demo
