@@ -110,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     for path, text in ((C_OUT, render_c(c)), (PY_OUT, render_py(c))):
         if args.check:
             if not path.exists() or path.read_text() != text:
-                stale.append(path.relative_to(ROOT))
+                stale.append(path)
         else:
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(text)
