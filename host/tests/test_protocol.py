@@ -1,0 +1,265 @@
+"""glove.protocol against docs/protocol/vectors.json: every CRC, frame and stream vector."""
+from __future__ import annotations
+
+import json
+import random
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from glove import protocol
+from glove import protocol_defs as pd
+from glove.protocol import FrameDecoder
+
+VECTORS = json.loads((Path(__file__).resolve().parents[2] / "docs/protocol/vectors.json").read_text())
+CRC = VECTORS["crc"]
+FRAMES = VECTORS["frames"]
+STREAMS = VECTORS["streams"]
+
+
+def names(vs):
+    return [v["name"] if "name" in v else v["data"][:16] or "empty" for v in vs]
+
+
+def test_vectors_speak_our_protocol_version():
+    assert VECTORS["protocol_version"] == pd.PROTOCOL_VERSION
+
+
+@pytest.mark.parametrize("v", CRC, ids=names(CRC))
+def test_crc(v):
+    data = bytes.fromhex(v["data"])
+    assert protocol.crc16(data) == v["crc"]
+    if data:
+        rows = np.frombuffer(data, dtype=np.uint8).reshape(1, -1).repeat(3, axis=0)
+        assert protocol.crc16_rows(rows).tolist() == [v["crc"]] * 3
+
+
+def test_crc_check_value():
+    assert protocol.crc16(b"123456789") == pd.CRC_CHECK
+
+
+@pytest.mark.parametrize("v", FRAMES, ids=names(FRAMES))
+def test_frame_encode(v):
+    assert protocol.encode_frame(v["seq"], v["t_us"], v["readings"]).hex() == v["bytes"]
+    many = protocol.encode_frames(np.array([v["seq"]] * 2), np.array([v["t_us"]] * 2),
+                                  np.array([v["readings"]] * 2))
+    assert many.hex() == v["bytes"] * 2
+
+
+@pytest.mark.parametrize("v", FRAMES, ids=names(FRAMES))
+@pytest.mark.parametrize("bulk_min", [1, 24])
+def test_frame_decode(v, bulk_min):
+    dec = FrameDecoder(bulk_min=bulk_min)
+    out = dec.feed(bytes.fromhex(v["bytes"]) * 2)
+    assert out.seq.tolist() == [v["seq"]] * 2
+    assert out.t_us.tolist() == [v["t_us"]] * 2
+    assert out.readings.tolist() == [v["readings"]] * 2
+    assert out.readings.dtype == np.uint16 and out.readings.shape == (2, pd.CHANNELS)
+    assert out.lines == []
+
+
+def feed_all(dec: FrameDecoder, data: bytes, cuts: list[int]):
+    seq, t, r, lines, lost = [], [], [], [], 0
+    prev = 0
+    for c in cuts + [len(data)]:
+        out = dec.feed(data[prev:c])
+        prev = c
+        seq += out.seq.tolist()
+        t += out.t_us.tolist()
+        r += out.readings.tolist()
+        lines += out.lines
+        lost += out.lost
+    return seq, t, r, lines, lost
+
+
+def check_stream(v, dec, cuts):
+    data = bytes.fromhex(v["bytes"])
+    seq, t, r, lines, lost = feed_all(dec, data, cuts)
+    assert seq == [f["seq"] for f in v["frames"]]
+    assert t == [f["t_us"] for f in v["frames"]]
+    assert r == [f["readings"] for f in v["frames"]]
+    assert lines == v["lines"]
+    assert lost == v["lost"]
+    assert dec.stats.lost == v["lost"]
+    assert dec.stats.frames == len(v["frames"])
+
+
+@pytest.mark.parametrize("v", STREAMS, ids=names(STREAMS))
+@pytest.mark.parametrize("bulk_min", [1, 24])
+def test_stream_whole(v, bulk_min):
+    check_stream(v, FrameDecoder(bulk_min=bulk_min), [])
+
+
+@pytest.mark.parametrize("v", STREAMS, ids=names(STREAMS))
+def test_stream_byte_by_byte(v):
+    n = len(v["bytes"]) // 2
+    check_stream(v, FrameDecoder(), list(range(1, n)))
+
+
+@pytest.mark.parametrize("v", STREAMS, ids=names(STREAMS))
+@pytest.mark.parametrize("seed", range(5))
+def test_stream_random_chunks(v, seed):
+    rng = random.Random(seed)
+    n = len(v["bytes"]) // 2
+    cuts = sorted(rng.sample(range(1, n), k=min(n - 1, rng.randint(1, 8))))
+    check_stream(v, FrameDecoder(bulk_min=rng.choice([1, 2, 24])), cuts)
+
+
+def test_all_streams_back_to_back_make_one_stream():
+    """Concatenated, the vectors still decode to the concatenation (each starts cleanly)."""
+    data = b"".join(bytes.fromhex(v["bytes"]) for v in STREAMS)
+    dec = FrameDecoder(bulk_min=1)
+    out = dec.feed(data)
+    assert out.lines == [ln for v in STREAMS for ln in v["lines"]]
+    assert out.seq.tolist() == [f["seq"] for v in STREAMS for f in v["frames"]]
+
+
+def reference_decode(data: bytes):
+    """A deliberately naive byte-at-a-time decoder written from section 2.2, to cross-check."""
+    frames, lines, line, bad, i = [], [], bytearray(), False, 0
+    while i < len(data):
+        b = data[i]
+        if b == pd.FRAME_SYNC:
+            if len(data) - i < pd.FRAME_LENGTH:
+                break
+            cand = data[i:i + pd.FRAME_LENGTH]
+            body = cand[1:17]
+            crc = int.from_bytes(cand[17:19], "little")
+            rd = [int.from_bytes(cand[7 + 2 * c:9 + 2 * c], "little") for c in range(5)]
+            if protocol.crc16(body) == crc and max(rd) <= pd.ADC_MAX:
+                frames.append((int.from_bytes(cand[1:3], "little"), rd))
+                line, bad = bytearray(), False
+                i += pd.FRAME_LENGTH
+                continue
+            if line:
+                bad = True
+            i += 1
+            continue
+        if b == 0x0A:
+            if line.endswith(b"\r"):
+                line = line[:-1]
+            if line and not bad and all(0x20 <= c <= 0x7E for c in line):
+                lines.append(line.decode())
+            line, bad = bytearray(), False
+        else:
+            line.append(b)
+        i += 1
+    return frames, lines
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_random_damage_matches_reference(seed):
+    """Frames, replies and damage of every kind, in random chunks: same result as the reference."""
+    rng = random.Random(seed)
+    parts = []
+    seq = rng.randrange(65536)
+    for _ in range(300):
+        k = rng.random()
+        if k < 0.7:
+            parts.append(protocol.encode_frame(seq, seq * 2857, [rng.randrange(1024) for _ in range(5)]))
+        elif k < 0.8:
+            parts.append(rng.choice([b"OK M\n", b"ERR 3 RANGE\r\n", b"STATUS frames=1 x=2\n"]))
+        elif k < 0.9:
+            f = bytearray(protocol.encode_frame(seq, 0, [1, 2, 3, 4, 5]))
+            f[rng.randrange(1, 19)] ^= 1 << rng.randrange(8)
+            parts.append(bytes(f[: rng.randrange(1, 20)]))
+        else:
+            parts.append(bytes(rng.choice([0xA5, 0x0A, 0x00, 0xFF, 0x41]) for _ in range(rng.randrange(1, 30))))
+        seq = (seq + rng.choice([1, 1, 1, 2])) % 65536
+    data = b"".join(parts)
+    ref_frames, ref_lines = reference_decode(data)
+    dec = FrameDecoder(bulk_min=rng.choice([1, 4, 24]))
+    cuts = sorted(rng.sample(range(1, len(data)), 40))
+    seq, _, r, lines, lost = feed_all(dec, data, cuts)
+    assert list(zip(seq, r)) == ref_frames
+    assert lines == ref_lines
+    expect_lost = sum((b - a - 1) % 65536 for a, b in zip(seq, seq[1:]))
+    assert lost == expect_lost
+
+
+def test_bulk_run_stops_at_first_bad_frame():
+    good = [protocol.encode_frame(i, i, [i, 0, 0, 0, 0]) for i in range(60)]
+    bad = bytearray(good[40])
+    bad[18] ^= 0xFF
+    data = b"".join(good[:40]) + bytes(bad) + b"".join(good[41:])
+    out = FrameDecoder().feed(data)
+    assert out.seq.tolist() == list(range(40)) + list(range(41, 60))
+    assert out.lost == 1
+
+
+def test_lost_counts_across_feeds_and_wrap():
+    dec = FrameDecoder()
+    assert dec.feed(protocol.encode_frame(65530, 0, [0] * 5)).lost == 0
+    assert dec.feed(protocol.encode_frame(3, 0, [0] * 5)).lost == 8
+    dec.reset()  # after a reconnect the first frame starts afresh
+    assert dec.feed(protocol.encode_frame(100, 0, [0] * 5)).lost == 0
+    assert dec.stats.lost == 8
+
+
+def test_partial_frame_waits_for_the_rest():
+    f = protocol.encode_frame(1, 2, [3, 4, 5, 6, 7])
+    dec = FrameDecoder()
+    assert len(dec.feed(f[:18])) == 0
+    out = dec.feed(f[18:])
+    assert out.readings.tolist() == [[3, 4, 5, 6, 7]]
+
+
+def test_endless_noise_without_newline_stays_bounded():
+    dec = FrameDecoder()
+    for _ in range(100):
+        dec.feed(b"x" * 1000)
+    assert len(dec._line) <= 1000  # bounded, not 100 kB
+    out = dec.feed(b"\nOK M\n")
+    assert out.lines == ["OK M"]
+
+
+def test_parse_boot_info_status():
+    boot = protocol.BootBanner.parse("BOOT glove fw=1.0.0 proto=1 reset=EXTERNAL+BROWNOUT future=7")
+    assert boot.protocol == 1 and boot.firmware == "1.0.0" and boot.device == "glove"
+    assert boot.reset_cause == ("EXTERNAL", "BROWNOUT")
+    info = protocol.DeviceInfo.parse(
+        "INFO fw=1.0.0 proto=1 channels=5 motors=5 rate=300 max_rate=545 period_us=3333.5 "
+        "timeout_ms=250 deadband=0 streaming=1 baud=115200 frame_len=19 newfield=abc")
+    assert info.rate_hz == 300 and info.period_us == 3333.5 and info.streaming
+    assert info.true_rate_hz == pytest.approx(1e6 / 3333.5)
+    st = protocol.DeviceStatus.parse("STATUS frames=10500 overruns=0 tx_dropped=3 rx_rejected=0 safety_trips=2")
+    assert (st.frames, st.tx_dropped, st.safety_trips) == (10500, 3, 2)
+    with pytest.raises(ValueError, match="not an INFO"):
+        protocol.DeviceInfo.parse("BOOT glove")
+    with pytest.raises(ValueError, match="proto"):
+        protocol.BootBanner.parse("BOOT glove fw=1 proto=x")
+
+
+COMMAND_VECTORS = {v["name"]: v for v in VECTORS["commands"]}
+
+
+def test_encoders_match_the_command_vectors():
+    assert protocol.encode_motors([10, 20, 30, 40, 50]).decode() == COMMAND_VECTORS["set all motors"]["input"]
+    assert protocol.encode_motor(2, 200).decode() == COMMAND_VECTORS["set one motor"]["input"]
+    assert protocol.encode_info().decode() == COMMAND_VECTORS["info after boot"]["input"]
+    assert protocol.encode_status().decode() == COMMAND_VECTORS["status after boot"]["input"]
+    assert protocol.encode_rate(545).decode() == COMMAND_VECTORS["highest rate"]["input"]
+    assert protocol.encode_stop() == b"X\n"
+    assert protocol.encode_timeout(10) + protocol.encode_timeout(10000) == \
+        COMMAND_VECTORS["timeout limits"]["input"].encode()
+    assert protocol.encode_motors(np.array([1, 2, 3, 4, 5], dtype=np.uint8)) == b"M 1 2 3 4 5\n"
+    for cmd in (protocol.encode_motors([255] * 5), protocol.encode_motor(4, 255)):
+        assert len(cmd) - 1 <= pd.LINE_MAX
+
+
+@pytest.mark.parametrize("bad", [
+    lambda: protocol.encode_motors([1, 2, 3, 4]),
+    lambda: protocol.encode_motors([1, 2, 3, 4, 256]),
+    lambda: protocol.encode_motors([1, 2, 3, 4, -1]),
+    lambda: protocol.encode_motors([1, 2, 3, 4, 1.5]),
+    lambda: protocol.encode_motor(5, 1),
+    lambda: protocol.encode_rate(546),
+    lambda: protocol.encode_rate(0),
+    lambda: protocol.encode_timeout(9),
+    lambda: protocol.encode_deadband(255),
+    lambda: protocol.encode_frame(0, 0, [1024, 0, 0, 0, 0]),
+])
+def test_encoders_refuse_out_of_range(bad):
+    with pytest.raises(ValueError):
+        bad()
