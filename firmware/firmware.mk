@@ -1,6 +1,111 @@
-# Firmware rules (owned by the firmware part). Targets: firmware, native-test.
-.PHONY: firmware native-test
-firmware:
-	@echo "firmware: not built yet"
+# Firmware rules (owned by the firmware part). Included by the top-level Makefile.
+#
+#   make firmware         build/firmware/firmware.elf + .hex with Debian's avr-gcc and Arduino core,
+#                         print flash and RAM use, fail if over budget
+#   make firmware-stall   build/firmware-stall/firmware.elf: test-only watchdog-stall variant
+#   make native-test      build and run the native GoogleTest suites (CMake + ctest)
+#
+# Sources and flags come from platformio.ini (firmware/platformio_env.py reads it), so this offline
+# build compiles what `pio run -e megaatmega2560` would. The flags below FW_PIO_* are the ones
+# PlatformIO's atmelavr platform adds for the Arduino framework on the megaatmega2560 board; the
+# project's own flags are the env's build_flags.
+
+FW_DIR := $(ROOT)/firmware
+FW_INI := $(ROOT)/platformio.ini
+FW_ENVPY := python3 $(FW_DIR)/platformio_env.py
+FW_CORE_DIR ?= /usr/share/arduino/hardware/arduino/avr/cores/arduino
+FW_VARIANT_DIR ?= /usr/share/arduino/hardware/arduino/avr/variants/mega
+FW_FLASH_BUDGET := 16384
+FW_RAM_BUDGET := 2048
+
+AVR_CC := avr-gcc
+AVR_CXX := avr-g++
+AVR_AR := avr-gcc-ar
+AVR_OBJCOPY := avr-objcopy
+AVR_SIZE := avr-size
+
+# What PlatformIO's atmelavr builder passes for board megaatmega2560 with framework arduino.
+FW_PIO_MCU := -mmcu=atmega2560 -DF_CPU=16000000L -DARDUINO=10808 -DARDUINO_AVR_MEGA2560 -DARDUINO_ARCH_AVR
+FW_PIO_COMMON := -Os -ffunction-sections -fdata-sections -flto -MMD -MP
+FW_PIO_CFLAGS := -std=gnu11 -fno-fat-lto-objects
+FW_PIO_CXXFLAGS := -std=gnu++11 -fno-exceptions -fno-threadsafe-statics -fpermissive -Wno-error=narrowing
+FW_PIO_LDFLAGS := -Os -mmcu=atmega2560 -flto -fuse-linker-plugin -Wl,--gc-sections
+# Debian's avr-gcc 5.4 hides DECIMAL_DIG from C++, which the core's WString.cpp needs (PlatformIO's
+# own toolchain, gcc 7.3, does not): a toolchain fix for the core only.
+FW_CORE_FIX := -DDECIMAL_DIG=__DECIMAL_DIG__
+FW_INCLUDES := -I$(FW_DIR)/src -I$(FW_CORE_DIR) -I$(FW_VARIANT_DIR)
+
+FW_CORE_SRC := $(wildcard $(FW_CORE_DIR)/*.c $(FW_CORE_DIR)/*.cpp $(FW_CORE_DIR)/*.S)
+
+# $(call fw_variant,NAME,ENV): rules that build build/NAME/firmware.elf from env ENV.
+define fw_variant
+$(1)_OUT := $(BUILD)/$(1)
+$(1)_FLAGS := $$(shell $(FW_ENVPY) flags $(2))
+$(1)_SRC := $$(shell $(FW_ENVPY) sources $(2))
+$(1)_OBJ := $$(patsubst $(FW_DIR)/src/%,$$($(1)_OUT)/src/%.o,$$($(1)_SRC))
+$(1)_CORE_OBJ := $$(patsubst $(FW_CORE_DIR)/%,$$($(1)_OUT)/core/%.o,$(FW_CORE_SRC))
+
+# Everything is rebuilt when the flags change (the stamp holds them).
+$$($(1)_OUT)/flags.txt: FORCE_FW_FLAGS
+	@mkdir -p $$(@D)
+	@echo '$(FW_PIO_MCU) $(FW_PIO_COMMON) $$($(1)_FLAGS)' > $$@.new
+	@cmp -s $$@.new $$@ && rm $$@.new || mv $$@.new $$@
+
+$$($(1)_OUT)/src/%.cpp.o: $(FW_DIR)/src/%.cpp $$($(1)_OUT)/flags.txt
+	@mkdir -p $$(@D)
+	@echo "  CXX  $$(notdir $$<)"
+	@$(AVR_CXX) -c $(FW_PIO_MCU) $(FW_PIO_COMMON) $(FW_PIO_CXXFLAGS) $$($(1)_FLAGS) $(FW_INCLUDES) $$< -o $$@
+
+$$($(1)_OUT)/core/%.c.o: $(FW_CORE_DIR)/%.c $$($(1)_OUT)/flags.txt
+	@mkdir -p $$(@D)
+	@$(AVR_CC) -c $(FW_PIO_MCU) $(FW_PIO_COMMON) $(FW_PIO_CFLAGS) $$($(1)_FLAGS) -w $(FW_INCLUDES) $$< -o $$@
+
+$$($(1)_OUT)/core/%.cpp.o: $(FW_CORE_DIR)/%.cpp $$($(1)_OUT)/flags.txt
+	@mkdir -p $$(@D)
+	@$(AVR_CXX) -c $(FW_PIO_MCU) $(FW_PIO_COMMON) $(FW_PIO_CXXFLAGS) $(FW_CORE_FIX) $$($(1)_FLAGS) -w $(FW_INCLUDES) $$< -o $$@
+
+$$($(1)_OUT)/core/%.S.o: $(FW_CORE_DIR)/%.S $$($(1)_OUT)/flags.txt
+	@mkdir -p $$(@D)
+	@$(AVR_CC) -c $(FW_PIO_MCU) -x assembler-with-cpp -flto -MMD -MP $(FW_INCLUDES) $$< -o $$@
+
+$$($(1)_OUT)/libcore.a: $$($(1)_CORE_OBJ)
+	@echo "  AR   Arduino core ($$(words $$^) files)"
+	@rm -f $$@
+	@$(AVR_AR) rcs $$@ $$^
+
+$$($(1)_OUT)/firmware.elf: $$($(1)_OBJ) $$($(1)_OUT)/libcore.a
+	@echo "  LD   $$@"
+	@$(AVR_CC) $(FW_PIO_LDFLAGS) -o $$@ $$($(1)_OBJ) $$($(1)_OUT)/libcore.a -lm
+
+$$($(1)_OUT)/firmware.hex: $$($(1)_OUT)/firmware.elf
+	@$(AVR_OBJCOPY) -O ihex -R .eeprom $$< $$@
+
+-include $$($(1)_OBJ:.o=.d) $$($(1)_CORE_OBJ:.o=.d)
+endef
+
+.PHONY: firmware firmware-stall native-test FORCE_FW_FLAGS
+FORCE_FW_FLAGS:
+
+$(eval $(call fw_variant,firmware,megaatmega2560))
+$(eval $(call fw_variant,firmware-stall,megaatmega2560_stall))
+
+# Flash = .text + .data (initial values live in flash); static RAM = .data + .bss + .noinit, which
+# includes every buffer (rings, line buffer, reply buffer): there is no heap.
+define fw_report
+	@$(AVR_SIZE) -A $(1) | awk -v name="$(2)" -v fb=$(FW_FLASH_BUDGET) -v rb=$(FW_RAM_BUDGET) ' \
+	  $$1==".text"{t=$$2} $$1==".data"{d=$$2} $$1==".bss"{b=$$2} $$1==".noinit"{n=$$2} \
+	  END{ flash=t+d; ram=d+b+n; \
+	    printf "%s: flash %d B (budget %d B, %.1f %%), static RAM %d B (budget %d B, %.1f %%)\n", \
+	      name, flash, fb, 100*flash/fb, ram, rb, 100*ram/rb; \
+	    if (flash>fb || ram>rb) { print name ": OVER BUDGET"; exit 1 } }'
+endef
+
+firmware: $(firmware_OUT)/firmware.elf $(firmware_OUT)/firmware.hex
+	$(call fw_report,$<,build/firmware/firmware.elf)
+
+firmware-stall: $(firmware-stall_OUT)/firmware.elf $(firmware-stall_OUT)/firmware.hex
+	$(call fw_report,$<,build/firmware-stall/firmware.elf (test-only stall variant))
+
+# Native tests: CMake reads the same platformio.ini (env native) through platformio_env.py.
 native-test:
-	@echo "native-test: none yet"
+	@echo "native-test: suites land in the next commit"

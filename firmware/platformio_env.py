@@ -1,0 +1,129 @@
+#!/usr/bin/env python3
+"""Read platformio.ini the way PlatformIO does, for the offline builds.
+
+`make firmware` (firmware/firmware.mk) and `make native-test` (firmware/CMakeLists.txt) build
+without PlatformIO, but they must build what `pio run` / `pio test` would: the same sources (after
+build_src_filter), the same build_flags and the same test suites. Both ask this script instead of
+keeping their own lists, so platformio.ini stays the one place where they are written.
+
+    python3 firmware/platformio_env.py flags ENV      # build_flags of ENV, one per line
+    python3 firmware/platformio_env.py sources ENV    # source files of ENV (absolute paths)
+    python3 firmware/platformio_env.py suites         # test suite folders (test_*), one per line
+    python3 firmware/platformio_env.py shared-tests   # .cpp files at test_dir's root (in every suite)
+    python3 firmware/platformio_env.py dirs           # src_dir and test_dir
+
+Only the subset of PlatformIO's syntax this project uses is supported: `[env]` defaults, `extends`,
+`${section.option}` references, and build_src_filter patterns `+<glob>` / `-<glob>` relative to
+src_dir. Anything else is an error rather than a silent difference.
+"""
+from __future__ import annotations
+
+import argparse
+import configparser
+import fnmatch
+import re
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+INI = ROOT / "platformio.ini"
+SOURCE_SUFFIXES = (".c", ".cpp", ".S")
+_REF = re.compile(r"\$\{([A-Za-z0-9_:.-]+)\.([A-Za-z0-9_]+)\}")
+
+
+class ProjectConfig:
+    """platformio.ini with PlatformIO's inheritance and ${section.option} references."""
+
+    def __init__(self, path: Path = INI) -> None:
+        self.path = path
+        self.parser = configparser.ConfigParser(interpolation=None, inline_comment_prefixes=(";",))
+        self.parser.optionxform = str  # option names are case-sensitive in PlatformIO
+        with open(path, encoding="utf-8") as f:
+            self.parser.read_file(f)
+
+    def _raw(self, section: str, option: str) -> str | None:
+        if self.parser.has_option(section, option):
+            return self.parser.get(section, option)
+        if section.startswith("env:"):
+            if self.parser.has_option(section, "extends"):
+                for base in self.parser.get(section, "extends").split(","):
+                    value = self._raw(base.strip(), option)
+                    if value is not None:
+                        return value
+            if self.parser.has_option("env", option):
+                return self.parser.get("env", option)
+        return None
+
+    def get(self, section: str, option: str, default: str = "") -> str:
+        value = self._raw(section, option)
+        if value is None:
+            return default
+        for _ in range(10):
+            new = _REF.sub(lambda m: self.get(m.group(1), m.group(2)), value)
+            if new == value:
+                break
+            value = new
+        return value
+
+    def envs(self) -> list[str]:
+        return [s[4:] for s in self.parser.sections() if s.startswith("env:")]
+
+    def dir(self, option: str, default: str) -> Path:
+        return (ROOT / self.get("platformio", option, default)).resolve()
+
+    def flags(self, env: str) -> list[str]:
+        self._require(env)
+        return self.get(f"env:{env}", "build_flags").split()
+
+    def sources(self, env: str) -> list[Path]:
+        self._require(env)
+        src = self.dir("src_dir", "src")
+        patterns = re.findall(r"([+-])<([^>]*)>", self.get(f"env:{env}", "build_src_filter", "+<*>"))
+        if not patterns:
+            raise SystemExit(f"{self.path}: env:{env} has no usable build_src_filter")
+        chosen: set[Path] = set()
+        files = sorted(p for p in src.rglob("*") if p.is_file())
+        for sign, pattern in patterns:
+            for p in files:
+                rel = p.relative_to(src).as_posix()
+                if fnmatch.fnmatch(rel, pattern) or fnmatch.fnmatch(rel, pattern.rstrip("/") + "/*"):
+                    (chosen.add if sign == "+" else chosen.discard)(p)
+        return sorted(p for p in chosen if p.suffix in SOURCE_SUFFIXES)
+
+    def suites(self) -> list[Path]:
+        test = self.dir("test_dir", "test")
+        return sorted(p for p in test.glob("test_*") if p.is_dir())
+
+    def shared_tests(self) -> list[Path]:
+        test = self.dir("test_dir", "test")
+        return sorted(p for p in test.iterdir() if p.is_file() and p.suffix in SOURCE_SUFFIXES)
+
+    def _require(self, env: str) -> None:
+        if env not in self.envs():
+            raise SystemExit(f"{self.path}: no [env:{env}] (have: {', '.join(self.envs())})")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("what", choices=["flags", "sources", "suites", "shared-tests", "dirs"])
+    ap.add_argument("env", nargs="?")
+    args = ap.parse_args(argv)
+    cfg = ProjectConfig()
+    if args.what in ("flags", "sources") and not args.env:
+        ap.error(f"{args.what} needs an environment name")
+    if args.what == "flags":
+        out = cfg.flags(args.env)
+    elif args.what == "sources":
+        out = [str(p) for p in cfg.sources(args.env)]
+    elif args.what == "suites":
+        out = [str(p) for p in cfg.suites()]
+    elif args.what == "shared-tests":
+        out = [str(p) for p in cfg.shared_tests()]
+    else:
+        out = [str(cfg.dir("src_dir", "src")), str(cfg.dir("test_dir", "test"))]
+    sys.stdout.write("".join(line + "\n" for line in out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,132 @@
+/* The glove application (see app.h). */
+#include "app.h"
+
+#include "board.h"
+#include "command.h"
+#include "config.h"
+#include "motors.h"
+#include "protocol.h"
+#include "safety.h"
+#include "sampler.h"
+
+static bool app_stream;          /* E 1 / E 0 */
+static uint32_t app_dropped;     /* frames dropped whole for lack of TX room */
+static char app_reply[CONFIG_REPLY_MAX];
+static uint8_t app_reply_len;    /* a reply waiting for TX room, 0 if none */
+
+bool app_streaming(void) { return app_stream; }
+
+uint32_t app_tx_dropped(void) { return app_dropped; }
+
+static void app_info(void) {
+  protocol_info info;
+  info.rate_hz = sampler_rate_hz();
+  info.period_ticks = sampler_period_ticks();
+  info.timeout_ms = safety_timeout_ms();
+  info.deadband = motors_deadband();
+  info.streaming = app_stream ? 1 : 0;
+  app_reply_len = protocol_format_info(app_reply, sizeof app_reply, &info);
+}
+
+static void app_status(void) {
+  protocol_status st;
+  sampler_counters(&st.frames, &st.overruns);
+  st.tx_dropped = app_dropped;
+  st.rx_rejected = command_rx_rejected();
+  st.safety_trips = safety_trips();
+  app_reply_len = protocol_format_status(app_reply, sizeof app_reply, &st);
+}
+
+/* Try to queue the waiting reply; true if none is left waiting. */
+static bool app_flush_reply(void) {
+  if (app_reply_len == 0) return true;
+  if (!board_uart_write((const uint8_t *)app_reply, app_reply_len)) return false;
+  app_reply_len = 0;
+  return true;
+}
+
+/* Apply an accepted line and prepare its reply. */
+static void app_execute(const command_line *cmd, uint32_t now_ms) {
+  switch (cmd->letter) {
+    case PROTOCOL_CMD_M:
+      motors_set_all(cmd->args);
+      safety_feed(now_ms);
+      break;
+    case PROTOCOL_CMD_S:
+      motors_set((uint8_t)cmd->args[0], cmd->args[1]);
+      safety_feed(now_ms);
+      break;
+    case PROTOCOL_CMD_X:
+      motors_stop();
+      break;
+    case PROTOCOL_CMD_I:
+      app_info();
+      return;
+    case PROTOCOL_CMD_Q:
+      app_status();
+      return;
+    case PROTOCOL_CMD_R:
+      sampler_set_rate(cmd->args[0]);
+      break;
+    case PROTOCOL_CMD_T:
+      safety_set_timeout(cmd->args[0]);
+      break;
+    case PROTOCOL_CMD_D:
+      motors_set_deadband((uint8_t)cmd->args[0]);
+      break;
+    case PROTOCOL_CMD_E:
+      app_stream = cmd->args[0] != 0;
+      break;
+    default:
+      break;
+  }
+  app_reply_len = protocol_format_ok(app_reply, sizeof app_reply, cmd->letter);
+}
+
+void app_init(uint8_t reset_causes, uint32_t now_ms) {
+  motors_init(); /* first: the motors are off before anything else happens */
+  safety_init(now_ms);
+  command_init();
+  sampler_init(PROTOCOL_RATE_DEFAULT_HZ);
+  app_stream = true;
+  app_dropped = 0;
+  /* BOOT first, INFO right after it (docs/protocol.md 2.3). The ring is empty after reset and holds
+   * both; INFO waits as the pending reply if it ever did not. */
+  app_reply_len = protocol_format_boot(app_reply, sizeof app_reply, reset_causes);
+  app_flush_reply();
+  app_info();
+  app_flush_reply();
+  board_timer_start(sampler_period_ticks());
+}
+
+void app_poll(uint32_t now_ms) {
+  sampler_sample sample;
+  if (sampler_take(&sample) && app_stream) {
+    uint8_t frame[PROTOCOL_FRAME_LENGTH];
+    protocol_encode_frame(frame, sample.seq, sample.t_us, sample.readings);
+    if (!board_uart_write(frame, sizeof frame)) app_dropped++;
+  }
+
+  safety_poll(now_ms, motors_any_on());
+
+  if (!app_flush_reply()) return;
+  for (;;) {
+    int16_t byte = board_uart_read();
+    if (byte < 0) break;
+    command_line cmd;
+    if (!command_feed((uint8_t)byte, &cmd)) continue;
+    if (cmd.error) {
+      app_reply_len = protocol_format_err(app_reply, sizeof app_reply, cmd.error);
+    } else {
+      app_execute(&cmd, now_ms);
+    }
+    if (!app_flush_reply()) return; /* wait for TX room; unread bytes stay in the RX ring */
+  }
+  uint16_t lost;
+  if (board_uart_rx_overflow(&lost)) command_mark_lost(lost);
+}
+
+bool app_has_work(void) {
+  /* A reply waiting for TX room is no work: the UART's interrupt wakes the loop when room appears. */
+  return sampler_ready() || (app_reply_len == 0 && board_uart_rx_pending());
+}

@@ -1,0 +1,34 @@
+/* The glove application: ties sampler, protocol, command parser, motors and safety together.
+ *
+ * Hardware-independent: it reaches the board only through board.h, so the native tests run it
+ * whole against a fake board and a fake clock. The board's entry point (main.cpp: setup()/loop())
+ * calls app_init() once after reset and app_poll() on every pass of the main loop.
+ *
+ * The main loop never blocks. Each pass:
+ *   1. a finished scan becomes a sample frame in the TX ring, or is dropped whole and counted
+ *      (tx_dropped) if the ring has no room;
+ *   2. the safety timeout is checked;
+ *   3. received bytes go to the command parser; a completed line is applied and its reply queued.
+ *      If the TX ring has no room for the reply, it waits (and no more bytes are read) until the
+ *      UART has drained enough: replies are never dropped, and they stay in order. */
+#ifndef APP_H
+#define APP_H
+
+#include <stdint.h>
+#include <stdbool.h>
+
+/* After reset: motors off, defaults restored, BOOT (with the reset causes, PROTOCOL_RESET_* bits)
+ * and INFO queued, sampling timer started. */
+void app_init(uint8_t reset_causes, uint32_t now_ms);
+
+/* One pass of the main loop at time now_ms. */
+void app_poll(uint32_t now_ms);
+
+/* True if app_poll() has something to do right now (the board must not sleep). */
+bool app_has_work(void);
+
+/* State the tests and INFO/STATUS read. */
+bool app_streaming(void);
+uint32_t app_tx_dropped(void);
+
+#endif /* APP_H */

@@ -1,0 +1,300 @@
+/* The ATmega2560 (Arduino Mega 2560) board: every pin, timer and register of the firmware is here,
+ * and this is the only file that includes Arduino.h or avr/ headers. It implements board.h.
+ *
+ * Pin map (docs/hardware.md; the emulator relies on it, see CONTRACTS.md):
+ *   flex channel c (0 thumb .. 4 little)  A0..A4 = ADC0..ADC4 (PF0..PF4)
+ *   motor 0  D2 = PE4 = OC3B        motor 3  D6 = PH3 = OC4A
+ *   motor 1  D3 = PE5 = OC3C        motor 4  D7 = PH4 = OC4B
+ *   motor 2  D5 = PE3 = OC3A
+ *   USB serial  UART0 (D0/D1), 115200 baud with U2X
+ * Timers: Timer0 millis() (Arduino core), Timer1 sampling (CTC, /8), Timers 3 and 4 motor PWM
+ * (8-bit phase correct, /1 = 31.4 kHz), watchdog 250 ms.
+ *
+ * Interrupt handlers here: TIMER1_COMPA (sampling instants), ADC (scan), USART0_RX, USART0_UDRE.
+ * State they share with the main loop is listed with each. */
+#include <Arduino.h>
+#include <avr/interrupt.h>
+#include <avr/io.h>
+#include <avr/sleep.h>
+#include <avr/wdt.h>
+
+#include "board.h"
+#include "board_avr.h"
+#include "config.h"
+#include "protocol.h"
+#include "ring.h"
+#include "sampler.h"
+
+/* ---- reset cause ------------------------------------------------------------------------------
+ * MCUSR is read in .init3, before the C runtime clears .bss and long before setup(): after a
+ * watchdog reset the watchdog stays enabled (at its shortest timeout) and must be turned off at
+ * once, or it would reset the MCU again before main() starts. The flags are kept in .noinit so the
+ * .bss clearing that follows does not wipe them. */
+static uint8_t board_mcusr __attribute__((section(".noinit")));
+
+extern "C" void board_capture_reset(void) __attribute__((naked, used, section(".init3")));
+extern "C" void board_capture_reset(void) {
+  board_mcusr = MCUSR;
+  MCUSR = 0;
+  wdt_disable();
+}
+
+uint8_t board_reset_causes(void) {
+  uint8_t causes = 0;
+  if (board_mcusr & _BV(PORF)) causes |= PROTOCOL_RESET_POWERON;
+  if (board_mcusr & _BV(EXTRF)) causes |= PROTOCOL_RESET_EXTERNAL;
+  if (board_mcusr & _BV(BORF)) causes |= PROTOCOL_RESET_BROWNOUT;
+  if (board_mcusr & _BV(WDRF)) causes |= PROTOCOL_RESET_WATCHDOG;
+  if (board_mcusr & _BV(JTRF)) causes |= PROTOCOL_RESET_JTAG;
+  return causes;
+}
+
+/* ---- clock and interrupts --------------------------------------------------------------------- */
+uint32_t board_millis(void) { return millis(); }
+
+uint8_t board_irq_save(void) {
+  uint8_t sreg = SREG;
+  cli();
+  return sreg;
+}
+
+void board_irq_restore(uint8_t state) { SREG = state; }
+
+/* ---- motors: Timers 3 and 4 --------------------------------------------------------------------
+ * Duty 0 disconnects the compare output and holds the pin low, so an idle motor gets no pulses at
+ * all; any other duty connects it (non-inverting) with OCR = duty. The OCR is written either way,
+ * so anyone watching the compare registers (the emulator) sees the duty. */
+typedef struct {
+  volatile uint8_t *tccra;
+  uint8_t com_bit; /* COMnx1 bit in TCCRnA */
+  volatile uint16_t *ocr;
+  volatile uint8_t *port;
+  uint8_t pin_bit;
+} board_motor_pin;
+
+static const board_motor_pin board_motor_pins[PROTOCOL_MOTORS] = {
+    {&TCCR3A, COM3B1, &OCR3B, &PORTE, PE4}, /* motor 0: D2 */
+    {&TCCR3A, COM3C1, &OCR3C, &PORTE, PE5}, /* motor 1: D3 */
+    {&TCCR3A, COM3A1, &OCR3A, &PORTE, PE3}, /* motor 2: D5 */
+    {&TCCR4A, COM4A1, &OCR4A, &PORTH, PH3}, /* motor 3: D6 */
+    {&TCCR4A, COM4B1, &OCR4B, &PORTH, PH4}, /* motor 4: D7 */
+};
+
+void board_pwm_write(uint8_t motor, uint8_t duty) {
+  if (motor >= PROTOCOL_MOTORS) return;
+  const board_motor_pin *m = &board_motor_pins[motor];
+  uint8_t s = board_irq_save(); /* TCCRnA is shared by the motors of one timer */
+  *m->ocr = duty;
+  if (duty) {
+    *m->tccra |= _BV(m->com_bit);
+  } else {
+    *m->tccra &= (uint8_t)~_BV(m->com_bit);
+    *m->port &= (uint8_t)~_BV(m->pin_bit);
+  }
+  board_irq_restore(s);
+}
+
+static void board_pwm_init(void) {
+  /* Pins low first, then outputs: the motors never see a glitch on. */
+  PORTE &= (uint8_t) ~(_BV(PE3) | _BV(PE4) | _BV(PE5));
+  PORTH &= (uint8_t) ~(_BV(PH3) | _BV(PH4));
+  DDRE |= _BV(PE3) | _BV(PE4) | _BV(PE5);
+  DDRH |= _BV(PH3) | _BV(PH4);
+  /* Mode 1: PWM, phase correct, 8-bit (WGMn0); clock /1 (CSn0). Outputs disconnected. */
+  TCCR3A = _BV(WGM30);
+  TCCR3B = _BV(CS30);
+  TCCR4A = _BV(WGM40);
+  TCCR4B = _BV(CS40);
+  for (uint8_t m = 0; m < PROTOCOL_MOTORS; m++) board_pwm_write(m, 0);
+}
+
+/* ---- sampling: Timer1 -------------------------------------------------------------------------
+ * CTC mode 4 (TOP = OCR1A), clock /8: 0.5 us ticks. OCR1A = ticks - 1 (5713 at 350 Hz). A period
+ * longer than the 16-bit counter (rates below 31 Hz) is counted out in chunks; only the chunk that
+ * completes the period is a sampling instant.
+ * Shared with TIMER1_COMPA: board_period (ticks per period) and board_counted (ticks of this
+ * period's completed chunks); the main loop changes them only with interrupts off. */
+static volatile uint32_t board_period;
+static volatile uint32_t board_counted;
+
+static void board_timer_load(void) {
+  OCR1A = (uint16_t)(sampler_chunk_ticks(board_period - board_counted) - 1);
+}
+
+void board_timer_start(uint32_t ticks) {
+  uint8_t s = board_irq_save();
+  TCCR1B = 0; /* stop */
+  TCCR1A = 0;
+  TCNT1 = 0;
+  board_period = ticks;
+  board_counted = 0;
+  board_timer_load();
+  TIFR1 = _BV(OCF1A);
+  TIMSK1 = _BV(OCIE1A);
+  TCCR1B = _BV(WGM12) | _BV(CS11);
+  sampler_on_tick(); /* the first instant is now */
+  board_irq_restore(s);
+}
+
+uint32_t board_timer_restart(uint32_t ticks) {
+  uint8_t s = board_irq_save();
+  uint32_t elapsed = board_counted + TCNT1;
+  if (TIFR1 & _BV(OCF1A)) {
+    /* A chunk ended but its interrupt has not run: TCNT1 restarted from 0. The instant it would have
+     * been is simply not taken; the time still counts. */
+    elapsed += (uint32_t)OCR1A + 1;
+    TIFR1 = _BV(OCF1A);
+  }
+  TCNT1 = 0;
+  board_period = ticks;
+  board_counted = 0;
+  board_timer_load();
+  board_irq_restore(s);
+  return elapsed;
+}
+
+ISR(TIMER1_COMPA_vect) {
+  uint32_t counted = board_counted + OCR1A + 1;
+  if (counted >= board_period) {
+    counted = 0;
+    sampler_on_tick(); /* starts the scan first thing: that is the jitter that matters */
+  }
+  board_counted = counted;
+  board_timer_load();
+}
+
+/* ---- ADC scan ---------------------------------------------------------------------------------
+ * Interrupt-driven single conversions, AVcc reference, clock 16 MHz / 128 = 125 kHz (the datasheet
+ * wants 50..200 kHz for 10 bits). Each channel is converted CONFIG_ADC_CONVERSIONS_PER_CHANNEL times
+ * right after the multiplexer switches to it, and only the last conversion is kept (see config.h).
+ * Shared with ADC_vect: board_conv (conversion index in the scan) and board_readings; the main loop
+ * does not touch them (the scan is started from the timer ISR). */
+static volatile uint8_t board_conv;
+static volatile uint16_t board_readings[PROTOCOL_CHANNELS];
+
+#define BOARD_ADMUX_BASE _BV(REFS0) /* AVcc reference, right-adjusted */
+#define BOARD_SCAN_CONVERSIONS (PROTOCOL_CHANNELS * CONFIG_ADC_CONVERSIONS_PER_CHANNEL)
+
+static void board_adc_init(void) {
+  PRR0 &= (uint8_t)~_BV(PRADC);
+  DIDR0 = 0x1F; /* ADC0..4: digital input buffers off (less noise, less current) */
+  ADCSRB = 0;   /* MUX5 = 0: channels 0..7; free running off */
+  ADMUX = BOARD_ADMUX_BASE;
+  ADCSRA = _BV(ADEN) | _BV(ADIE) | _BV(ADPS2) | _BV(ADPS1) | _BV(ADPS0);
+}
+
+void board_adc_start_scan(void) {
+  board_conv = 0;
+  ADMUX = BOARD_ADMUX_BASE | 0;
+  ADCSRA |= _BV(ADSC) | _BV(ADIF);
+}
+
+ISR(ADC_vect) {
+  uint16_t value = ADC;
+  uint8_t conv = board_conv;
+  uint8_t channel = conv / CONFIG_ADC_CONVERSIONS_PER_CHANNEL;
+  conv++;
+  if (conv % CONFIG_ADC_CONVERSIONS_PER_CHANNEL == 0) board_readings[channel] = value;
+  board_conv = conv;
+  if (conv >= BOARD_SCAN_CONVERSIONS) {
+    uint16_t copy[PROTOCOL_CHANNELS];
+    for (uint8_t c = 0; c < PROTOCOL_CHANNELS; c++) copy[c] = board_readings[c];
+    sampler_on_scan_done(copy);
+    return;
+  }
+  ADMUX = BOARD_ADMUX_BASE | (uint8_t)(conv / CONFIG_ADC_CONVERSIONS_PER_CHANNEL);
+  ADCSRA |= _BV(ADSC);
+}
+
+/* ---- UART0 ------------------------------------------------------------------------------------
+ * Our own ISRs and rings instead of HardwareSerial, whose write() busy-waits when its buffer is full.
+ * Shared: board_tx (main writes head, USART0_UDRE reads tail), board_rx (USART0_RX writes head, main
+ * reads tail), board_rx_lost (RX ISR counts bytes it had to drop; main clears it). */
+static volatile uint8_t board_tx_buf[CONFIG_TX_RING_SIZE];
+static volatile uint8_t board_rx_buf[CONFIG_RX_RING_SIZE];
+static ring board_tx;
+static ring board_rx;
+static volatile uint16_t board_rx_lost;
+
+static void board_uart_init(void) {
+  ring_init(&board_tx, board_tx_buf, sizeof board_tx_buf);
+  ring_init(&board_rx, board_rx_buf, sizeof board_rx_buf);
+  board_rx_lost = 0;
+  /* U2X: UBRR = F_CPU / (8 * baud) - 1 = 16 (117647 baud, -2.1 %, which the 16U2 matches). */
+  UCSR0A = _BV(U2X0);
+  UBRR0 = (uint16_t)(F_CPU / (8UL * PROTOCOL_BAUD) - 1);
+  UCSR0C = _BV(UCSZ01) | _BV(UCSZ00); /* 8N1 */
+  UCSR0B = _BV(RXEN0) | _BV(TXEN0) | _BV(RXCIE0);
+}
+
+bool board_uart_write(const uint8_t *data, uint8_t len) {
+  if (!ring_write(&board_tx, data, len)) return false;
+  UCSR0B |= _BV(UDRIE0); /* the UDRE interrupt drains the ring and switches itself off */
+  return true;
+}
+
+int16_t board_uart_read(void) { return ring_get(&board_rx); }
+
+bool board_uart_rx_pending(void) { return ring_used(&board_rx) != 0; }
+
+bool board_uart_rx_overflow(uint16_t *lost) {
+  if (board_rx_lost == 0 || ring_used(&board_rx) != 0) return false;
+  uint8_t s = board_irq_save();
+  *lost = board_rx_lost;
+  board_rx_lost = 0;
+  board_irq_restore(s);
+  return true;
+}
+
+ISR(USART0_RX_vect) {
+  uint8_t byte = UDR0;
+  /* Once a byte is lost, drop everything until the main loop has read the ring empty and taken
+   * note: bytes after a gap must not be glued onto the bytes before it. */
+  if (board_rx_lost != 0 || !ring_put(&board_rx, byte)) {
+    if (board_rx_lost != UINT16_MAX) board_rx_lost = board_rx_lost + 1;
+  }
+}
+
+ISR(USART0_UDRE_vect) {
+  int16_t byte = ring_get(&board_tx);
+  if (byte < 0) {
+    UCSR0B &= (uint8_t)~_BV(UDRIE0);
+  } else {
+    UDR0 = (uint8_t)byte;
+  }
+}
+
+/* ---- watchdog and sleep ----------------------------------------------------------------------- */
+void board_watchdog_start(void) {
+#if CONFIG_WATCHDOG_MS == 250
+  wdt_enable(WDTO_250MS);
+#else
+#error "map CONFIG_WATCHDOG_MS onto a WDTO_ constant here"
+#endif
+}
+
+void board_watchdog_feed(void) { wdt_reset(); }
+
+void board_idle(bool (*has_work)(void)) {
+  set_sleep_mode(SLEEP_MODE_IDLE);
+  cli();
+  if (has_work()) {
+    sei();
+    return;
+  }
+  sleep_enable();
+  sei(); /* the instruction after sei runs before any interrupt: no wake-up is missed */
+  sleep_cpu();
+  sleep_disable();
+}
+
+void board_init(void) {
+  cli();
+  board_pwm_init(); /* first: motors off */
+  board_adc_init();
+  board_uart_init();
+  /* Timer1 is started by app_init() through board_timer_start(). */
+  TCCR1B = 0;
+  TIMSK1 = 0;
+  sei();
+}

@@ -1,0 +1,41 @@
+/* Command parser: the host's ASCII command lines (docs/protocol.md section 3), one byte at a time.
+ *
+ * Bytes go into a bounded line buffer (48 bytes, no heap, no String). At the terminator ('\n' or
+ * '\r') the whole line is checked before anything is decided, errors in the protocol's order:
+ *   BADBYTE (a byte outside 0x20..0x7E anywhere in the line, even past byte 48),
+ *   TOOLONG (more than 48 bytes), UNKNOWN (first character no command letter nor digit),
+ *   SYNTAX (argument count, non-digit, more than 5 digits), RANGE (a value outside its range).
+ * Only a line that passes all of them comes out as accepted, with its arguments; the caller then
+ * applies it. So a rejected line can have no partial effect: nothing was applied yet.
+ * Empty lines (nothing but spaces) produce nothing. Every byte of a rejected line (the terminator
+ * excluded) is counted in rx_rejected. */
+#ifndef COMMAND_H
+#define COMMAND_H
+
+#include <stdint.h>
+#include <stdbool.h>
+#include "protocol_defs.h"
+
+#define COMMAND_MAX_ARGS 5
+
+typedef struct {
+  char letter;    /* upper-case command letter (a digits-only line is 'M') */
+  uint8_t error;  /* 0 if accepted, else a PROTOCOL_ERR_* code */
+  uint8_t argc;
+  uint16_t args[COMMAND_MAX_ARGS]; /* range-checked values, valid when error == 0 */
+} command_line;
+
+void command_init(void);
+
+/* Feed one received byte. Returns true when it completed a non-empty line; *out then says what it
+ * was (accepted with its arguments, or rejected with an error code). */
+bool command_feed(uint8_t byte, command_line *out);
+
+/* The receive path lost `lost` bytes: the line they fell into is rejected (BADBYTE) and the bytes
+ * are counted as rejected. */
+void command_mark_lost(uint16_t lost);
+
+/* Bytes rejected since command_init(). */
+uint32_t command_rx_rejected(void);
+
+#endif /* COMMAND_H */

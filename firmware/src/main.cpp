@@ -1,0 +1,32 @@
+/* Entry point on the board. The Arduino core's main() calls setup() once and loop() forever.
+ *
+ * No Arduino.h here: everything hardware goes through board_avr.h / board.h. */
+#include "app.h"
+#include "board.h"
+#include "board_avr.h"
+#include "config.h"
+#include "protocol.h"
+
+/* The core's main() calls these with C linkage (Arduino.h declares them in extern "C"). */
+extern "C" void setup(void);
+extern "C" void loop(void);
+
+void setup(void) {
+  board_init();
+  app_init(board_reset_causes(), board_millis());
+  board_watchdog_start();
+}
+
+void loop(void) {
+  board_watchdog_feed();
+#if CONFIG_STALL_TEST
+  /* Test-only firmware (make firmware-stall): stall once, so the watchdog must reset us. */
+  if (!(board_reset_causes() & PROTOCOL_RESET_WATCHDOG) && board_millis() >= CONFIG_STALL_AFTER_MS) {
+    for (;;) {
+      __asm__ __volatile__("");  /* a loop the compiler must keep */
+    }
+  }
+#endif
+  app_poll(board_millis());
+  board_idle(app_has_work);
+}

@@ -1,0 +1,115 @@
+/* Sampler (see sampler.h). */
+#include "sampler.h"
+
+#include "board.h"
+#include "config.h"
+
+/* Shared with the timer and ADC ISRs. */
+static volatile uint8_t sampler_busy;   /* a scan was started and not yet taken by main */
+static volatile uint8_t sampler_done;   /* the scan finished: sampler_scan is complete */
+static volatile uint16_t sampler_next_seq;
+static volatile uint32_t sampler_last_us;     /* time of the last instant, whole us ... */
+static volatile uint8_t sampler_last_half;    /* ... plus this many half us (0 or 1) */
+static volatile uint32_t sampler_to_next;     /* ticks from the last instant to the next */
+static volatile uint32_t sampler_frames;
+static volatile uint32_t sampler_overruns;
+static volatile uint32_t sampler_period;      /* ticks per period (main changes it with irqs off) */
+static volatile sampler_sample sampler_scan;  /* the instant being scanned */
+
+/* Main loop only. */
+static uint16_t sampler_rate;
+
+uint32_t sampler_ticks_for_rate(uint16_t rate_hz) {
+  if (rate_hz == 0) rate_hz = 1;
+  return (CONFIG_TIMER_TICKS_PER_SECOND + rate_hz / 2) / rate_hz;
+}
+
+uint32_t sampler_chunk_ticks(uint32_t remaining) {
+  if (remaining <= CONFIG_TIMER_MAX_CHUNK) return remaining;
+  if (remaining < CONFIG_TIMER_MAX_CHUNK + CONFIG_TIMER_MAX_CHUNK / 2) return remaining / 2;
+  return CONFIG_TIMER_MAX_CHUNK / 2;
+}
+
+void sampler_init(uint16_t rate_hz) {
+  uint8_t s = board_irq_save();
+  sampler_busy = 0;
+  sampler_done = 0;
+  sampler_next_seq = 0;
+  sampler_last_us = 0;
+  sampler_last_half = 0;
+  sampler_to_next = 0; /* the first instant is at t = 0 */
+  sampler_frames = 0;
+  sampler_overruns = 0;
+  sampler_rate = rate_hz;
+  sampler_period = sampler_ticks_for_rate(rate_hz);
+  board_irq_restore(s);
+}
+
+void sampler_set_rate(uint16_t rate_hz) {
+  uint32_t ticks = sampler_ticks_for_rate(rate_hz);
+  uint8_t s = board_irq_save();
+  uint32_t elapsed = board_timer_restart(ticks);
+  sampler_to_next = elapsed + ticks;
+  sampler_period = ticks;
+  board_irq_restore(s);
+  sampler_rate = rate_hz;
+}
+
+uint16_t sampler_rate_hz(void) { return sampler_rate; }
+
+uint32_t sampler_period_ticks(void) {
+  uint8_t s = board_irq_save();
+  uint32_t ticks = sampler_period;
+  board_irq_restore(s);
+  return ticks;
+}
+
+void sampler_on_tick(void) {
+  uint32_t ticks = sampler_to_next;
+  uint32_t us = sampler_last_us + (ticks >> 1);
+  uint8_t half = (uint8_t)(sampler_last_half + (ticks & 1));
+  if (half >= 2) {
+    us++;
+    half -= 2;
+  }
+  sampler_last_us = us;
+  sampler_last_half = half;
+  sampler_to_next = sampler_period;
+  uint16_t seq = sampler_next_seq;
+  sampler_next_seq = (uint16_t)(seq + 1);
+  sampler_frames = sampler_frames + 1;
+  if (sampler_busy) {
+    sampler_overruns = sampler_overruns + 1;
+    return;
+  }
+  sampler_busy = 1;
+  sampler_scan.seq = seq;
+  sampler_scan.t_us = us;
+  board_adc_start_scan();
+}
+
+void sampler_on_scan_done(const uint16_t readings[PROTOCOL_CHANNELS]) {
+  if (!sampler_busy || sampler_done) return; /* no scan was asked for: ignore */
+  for (uint8_t c = 0; c < PROTOCOL_CHANNELS; c++) sampler_scan.readings[c] = readings[c];
+  sampler_done = 1;
+}
+
+bool sampler_ready(void) { return sampler_done != 0; }
+
+bool sampler_take(sampler_sample *out) {
+  if (!sampler_done) return false;
+  /* While done is set the ISRs leave sampler_scan alone: no need to disable interrupts. */
+  out->seq = sampler_scan.seq;
+  out->t_us = sampler_scan.t_us;
+  for (uint8_t c = 0; c < PROTOCOL_CHANNELS; c++) out->readings[c] = sampler_scan.readings[c];
+  sampler_done = 0;
+  sampler_busy = 0; /* the next tick may start a scan */
+  return true;
+}
+
+void sampler_counters(uint32_t *frames, uint32_t *overruns) {
+  uint8_t s = board_irq_save();
+  *frames = sampler_frames;
+  *overruns = sampler_overruns;
+  board_irq_restore(s);
+}

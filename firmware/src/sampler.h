@@ -1,0 +1,65 @@
+/* Sampler: the schedule of sampling instants and what each one produced.
+ *
+ * Timer1 (board) ticks once per sampling instant and calls sampler_on_tick() from its compare ISR.
+ * Each instant spends one sequence number and gets its nominal time, whether or not it produces a
+ * frame, so the host's seq arithmetic and t_us stay exact:
+ *   - if the previous scan is still running (or its result not yet taken by the main loop), the
+ *     instant is an overrun: counted, no scan, no frame;
+ *   - otherwise it starts a scan of the five channels (board_adc_start_scan()), whose result the ADC
+ *     ISR hands back with sampler_on_scan_done(), and the main loop picks up with sampler_take().
+ *
+ * Time: t_us is the nominal start of the scan, summed from timer ticks of 0.5 us, never read from a
+ * clock, so it has no jitter. A period with a half microsecond (e.g. 6667 ticks at 300 Hz) carries
+ * the half over: instants are at floor(n * ticks / 2) us, alternating between the two neighbouring
+ * whole microseconds.
+ *
+ * Shared with interrupts (all in sampler.cpp, volatile): the busy/ready flags (single bytes, atomic),
+ * the counters and next-instant schedule (written by the tick ISR; main reads or changes them only
+ * with interrupts off), and the latched scan (written by the ISRs while busy, read by main once ready). */
+#ifndef SAMPLER_H
+#define SAMPLER_H
+
+#include <stdint.h>
+#include <stdbool.h>
+#include "protocol_defs.h"
+
+typedef struct {
+  uint16_t seq;
+  uint32_t t_us;
+  uint16_t readings[PROTOCOL_CHANNELS];
+} sampler_sample;
+
+/* Timer ticks of one period at rate_hz: 2e6 / rate_hz, rounded to the nearest tick. */
+uint32_t sampler_ticks_for_rate(uint16_t rate_hz);
+
+/* How many ticks the timer should count next when `remaining` are left in the period: all of them if
+ * they fit in 16 bits, else a chunk no shorter than half the timer's range. */
+uint32_t sampler_chunk_ticks(uint32_t remaining);
+
+/* Reset the schedule: seq 0 at t_us 0, counters 0, rate rate_hz. Call before board_timer_start(). */
+void sampler_init(uint16_t rate_hz);
+
+/* Change the rate (main loop): the next instant comes one new period from now; its t_us is the
+ * previous instant's plus the time that really passed. */
+void sampler_set_rate(uint16_t rate_hz);
+
+uint16_t sampler_rate_hz(void);
+uint32_t sampler_period_ticks(void);
+
+/* Timer ISR: one sampling instant. */
+void sampler_on_tick(void);
+
+/* ADC ISR: the scan started by the last accepted tick finished with these readings. */
+void sampler_on_scan_done(const uint16_t readings[PROTOCOL_CHANNELS]);
+
+/* Main loop: if a finished scan waits, copy it out, free the sampler for the next instant, and
+ * return true. */
+bool sampler_take(sampler_sample *out);
+
+/* True if a finished scan waits for sampler_take(). */
+bool sampler_ready(void);
+
+/* Counters since sampler_init(), read atomically. */
+void sampler_counters(uint32_t *frames, uint32_t *overruns);
+
+#endif /* SAMPLER_H */
