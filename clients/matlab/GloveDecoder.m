@@ -2,13 +2,14 @@ classdef GloveDecoder < handle
   % GloveDecoder  Incremental decoder of the glove's byte stream (protocol v1).
   %
   %   dec = GloveDecoder();
-  %   [frames, lines] = dec.feed(bytes);
+  %   [frames, lines, lineAt] = dec.feed(bytes);
   %
   % feed() takes any number of bytes (uint8 or double, 0..255) exactly as they came from the serial
   % port, in chunks of any size: a frame or a line split across two calls is completed by the next
   % call. It returns
   %   frames  N x 7 double, one row per valid sample frame: [seq, t_us, r0, r1, r2, r3, r4]
   %   lines   1 x K cell of char, the valid text lines (without '\r\n')
+  %   lineAt  1 x K, how many of this call's frames came before each line (the stream's order)
   % and updates
   %   dec.Lost     frames missing from the sequence numbers so far, (seq - prev - 1) mod 65536
   %   dec.Frames   valid frames decoded so far
@@ -43,12 +44,13 @@ classdef GloveDecoder < handle
   end
 
   methods
-    function [frames, lines] = feed(obj, data)
+    function [frames, lines, lineAt] = feed(obj, data)
       L = GloveDecoder.FRAME_LEN;
       buf = [obj.Pending, double(reshape(data, 1, []))];
       obj.Pending = zeros(1, 0);
       n = numel(buf);
       lines = {};
+      lineAt = zeros(1, 0);
 
       % Which 0xA5 bytes (with 19 bytes available) start a valid frame: all checked at once.
       cand = find(buf(1:max(0, n - L + 1)) == GloveDecoder.SYNC);
@@ -101,6 +103,7 @@ classdef GloveDecoder < handle
             line = obj.finishLine();
             if ~isempty(line)
               lines{end + 1} = line; %#ok<AGROW> (a handful per chunk)
+              lineAt(end + 1) = nf; %#ok<AGROW>
             end
             i = special(sp) + 1;
           else
@@ -110,6 +113,11 @@ classdef GloveDecoder < handle
         end
       end
       frames = frames(1:nf, :);
+    end
+
+    function restartSequence(obj)
+      % The device rebooted (a new BOOT line): its seq starts again, which is no loss.
+      obj.LastSeq = [];
     end
 
     function reset(obj)

@@ -57,6 +57,11 @@ public final class FrameDecoder {
         return rejected;
     }
 
+    /** The device rebooted (a new BOOT line): its seq starts again, which is no loss. */
+    public void restartSequence() {
+        lastSeq = -1;
+    }
+
     /** Forget all buffered bytes and counters (after the device reset, for example). */
     public void reset() {
         pending = new byte[0];
