@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import protocol_defs as pd
+from .errors import CommandError  # noqa: F401  (re-exported: replies are protocol)
 
 SYNC = pd.FRAME_SYNC
 FRAME_LENGTH = pd.FRAME_LENGTH
@@ -133,6 +134,9 @@ class Frames:
     readings: np.ndarray  # (n, CHANNELS) uint16
     lines: list[str] = field(default_factory=list)
     lost: int = 0
+    # For each line, how many of these frames came before it: where a reply or a BOOT banner
+    # (a device reset) sits in the stream.
+    line_at: list[int] = field(default_factory=list)
 
     def __len__(self) -> int:
         return int(self.seq.shape[0])
@@ -185,6 +189,8 @@ class FrameDecoder:
         pos = 0
         chunks: list[bytearray] = []  # accepted frame bytes, in order
         lines: list[str] = []
+        line_at: list[int] = []
+        nfr = 0  # frames accepted so far in this call
         find = buf.find
         crc_hqx = binascii.crc_hqx
         init = pd.CRC_INIT
@@ -203,12 +209,14 @@ class FrameDecoder:
                         self._frame_cuts_line()
                     chunks.append(buf[pos:pos + FRAME_LENGTH])
                     pos += FRAME_LENGTH
+                    nfr += 1
                     # In step with the stream now: check the back-to-back frames that follow in
                     # bulk (only here, so a damaged region is never bulk-checked byte by byte).
                     if n - pos >= FRAME_LENGTH * self._bulk_min:
                         good = self._bulk_run(buf, pos, n)
                         chunks.append(buf[pos:pos + good * FRAME_LENGTH])
                         pos += good * FRAME_LENGTH
+                        nfr += good
                 else:
                     # Not a frame start: give up only this byte; a true frame may begin inside.
                     self.stats.rejected += 1
@@ -220,10 +228,12 @@ class FrameDecoder:
             end = find(SYNC, pos)
             if end < 0:
                 end = n
+            before = len(lines)
             self._text(buf, pos, end, lines)
+            line_at += [nfr] * (len(lines) - before)
             pos = end
         del buf[:pos]
-        return self._frames(chunks, lines)
+        return self._frames(chunks, lines, line_at)
 
     # -- internals ---------------------------------------------------------------------------
 
@@ -278,11 +288,15 @@ class FrameDecoder:
             self.stats.lines += 1
             lines.append(line.decode("ascii"))
 
-    def _frames(self, chunks: list[bytearray], lines: list[str]) -> Frames:
+    def _frames(self, chunks: list[bytearray], lines: list[str], line_at: list[int]) -> Frames:
+        # A BOOT banner means the device was reset: its seq starts afresh, which is no loss.
+        restarts = [k for k, ln in zip(line_at, lines) if ln.startswith("BOOT")]
         if not chunks:
+            if restarts:
+                self._last_seq = None
             empty = np.zeros(0, dtype=np.uint16)
             return Frames(empty, np.zeros(0, dtype=np.uint32),
-                          np.zeros((0, pd.CHANNELS), dtype=np.uint16), lines, 0)
+                          np.zeros((0, pd.CHANNELS), dtype=np.uint16), lines, 0, line_at)
         arr = np.frombuffer(b"".join(chunks), dtype=FRAME_DTYPE)
         seq = arr["seq"].astype(np.uint16)
         t_us = arr["t_us"].astype(np.uint32)
@@ -291,11 +305,14 @@ class FrameDecoder:
         prev = np.empty_like(s)
         prev[1:] = s[:-1]
         prev[0] = s[0] - 1 if self._last_seq is None else self._last_seq
+        for k in restarts:
+            if k < len(s):
+                prev[k] = s[k] - 1
         lost = int(((s - prev - 1) % _SEQ_MOD).sum())
-        self._last_seq = int(s[-1])
+        self._last_seq = None if restarts and restarts[-1] == len(s) else int(s[-1])
         self.stats.frames += len(seq)
         self.stats.lost += lost
-        return Frames(seq, t_us, readings, lines, lost)
+        return Frames(seq, t_us, readings, lines, lost, line_at)
 
 
 # -- text lines --------------------------------------------------------------------------------
@@ -478,18 +495,6 @@ def encode_deadband(duty: int) -> bytes:
 
 def encode_streaming(on: bool) -> bytes:
     return b"E 1\n" if on else b"E 0\n"
-
-
-class CommandError(RuntimeError):
-    """The device rejected a command (an ERR reply)."""
-
-    def __init__(self, command: str, reply: str) -> None:
-        parts = reply.split()
-        self.command = command
-        self.reply = reply
-        self.code = int(parts[1]) if len(parts) > 1 and parts[1].isdigit() else None
-        self.name = parts[2] if len(parts) > 2 else "?"
-        super().__init__(f"device rejected {command!r}: {reply}")
 
 
 ERROR_NAMES = {code: name for name, code in pd.ERRORS.items()}

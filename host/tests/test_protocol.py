@@ -263,3 +263,17 @@ def test_encoders_match_the_command_vectors():
 def test_encoders_refuse_out_of_range(bad):
     with pytest.raises(ValueError):
         bad()
+
+
+def test_line_positions_and_boot_restarts_seq_without_loss():
+    f = protocol.encode_frame
+    data = (f(500, 0, [0] * 5) + f(501, 0, [0] * 5) + b"OK M\n" + f(503, 0, [0] * 5)
+            + b"BOOT glove fw=1.0.0 proto=1 reset=WATCHDOG\n" + f(0, 0, [0] * 5) + f(1, 0, [0] * 5))
+    for bulk_min in (1, 24):
+        dec = FrameDecoder(bulk_min=bulk_min)
+        out = dec.feed(data)
+        assert out.line_at == [2, 3]
+        assert out.lost == 1  # 502 only: the reset to seq 0 is no loss
+    dec = FrameDecoder()
+    dec.feed(f(700, 0, [0] * 5) + b"BOOT glove fw=1.0.0 proto=1 reset=EXTERNAL\n")
+    assert dec.feed(f(0, 0, [0] * 5)).lost == 0
