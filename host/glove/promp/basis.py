@@ -1,0 +1,162 @@
+"""Normalized Gaussian basis functions over a phase in [0, 1].
+
+A ProMP describes every joint as a weighted sum of K basis functions of a phase z that runs from 0
+(start of the movement) to 1 (end), whatever the movement's duration. Demonstrations of different
+lengths are compared by mapping each one onto the same phase interval; a reproduction picks its own
+duration and rate.
+
+The default centers and width follow movement_primitives (centers linspace(0, 1, K),
+h = -1 / (8 K^2 ln 0.7)) so that weights can be compared one to one with that library.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+# Basis values below this fraction of the largest basis value at the same phase are skipped by the
+# banded projection: they are below double precision's resolution of the sum they belong to.
+_NEGLIGIBLE = 1e-17
+
+
+def movement_primitives_width(n_basis: int, overlap: float = 0.7) -> float:
+    """The variance h of each Gaussian in movement_primitives' convention, -1 / (8 K^2 ln overlap)."""
+    return -1.0 / (8.0 * n_basis**2 * np.log(overlap))
+
+
+def phase_grid(n_steps: int) -> np.ndarray:
+    """n_steps phases evenly spaced over [0, 1], both ends included (how demonstrations are mapped)."""
+    if int(n_steps) != n_steps or n_steps < 2:
+        raise ValueError(f"a trajectory needs at least 2 steps, got {n_steps}")
+    return np.linspace(0.0, 1.0, int(n_steps))
+
+
+def reproduction_phase(duration: float = 15.0, rate: float = 200.0) -> np.ndarray:
+    """Phases of a reproduction lasting `duration` seconds sampled at `rate` Hz.
+
+    The samples are exactly 1/rate apart and include both ends, so there are round(duration*rate)+1
+    of them (3001 for the original study's 15 s at 200 Hz); time = phase * duration.
+    """
+    if not (np.isfinite(duration) and duration > 0 and np.isfinite(rate) and rate > 0):
+        raise ValueError(f"duration and rate must be positive, got {duration} s at {rate} Hz")
+    n = int(round(duration * rate)) + 1
+    return phase_grid(max(n, 2))
+
+
+@dataclass(frozen=True)
+class GaussianBasis:
+    """K normalized Gaussians psi_k(z) = g_k(z) / sum_j g_j(z), g_k(z) = exp(-(z - c_k)^2 / (2 h)).
+
+    Normalization makes the basis a partition of unity, so a constant trajectory has constant
+    weights. `centers` defaults to linspace(0, 1, K) and `width` (the variance h, in phase units
+    squared) to movement_primitives' -1 / (8 K^2 ln 0.7).
+    """
+
+    n_basis: int = 20
+    width: float | None = None
+    centers: tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if int(self.n_basis) != self.n_basis or self.n_basis < 1:
+            raise ValueError(f"n_basis must be a positive integer, got {self.n_basis}")
+        object.__setattr__(self, "n_basis", int(self.n_basis))
+        if self.centers is None:
+            object.__setattr__(self, "centers", tuple(np.linspace(0.0, 1.0, self.n_basis).tolist()))
+        else:
+            centers = tuple(float(c) for c in np.asarray(self.centers, dtype=float).ravel())
+            if len(centers) != self.n_basis or not np.all(np.isfinite(centers)):
+                raise ValueError(f"centers must be {self.n_basis} finite values, got {self.centers!r}")
+            object.__setattr__(self, "centers", centers)
+        if self.width is None:
+            object.__setattr__(self, "width", movement_primitives_width(self.n_basis))
+        elif not (np.isfinite(self.width) and self.width > 0):
+            raise ValueError(f"width (variance h) must be positive, got {self.width}")
+        else:
+            object.__setattr__(self, "width", float(self.width))
+
+    @property
+    def center_array(self) -> np.ndarray:
+        return np.asarray(self.centers)
+
+    def __call__(self, phase: np.ndarray | float) -> np.ndarray:
+        """Basis values, shape (n_phases, K); each row sums to one."""
+        z = _check_phase(phase)
+        # Subtracting the row's smallest exponent changes nothing after normalization but keeps the
+        # largest term at exp(0) = 1, so the sum cannot underflow to 0 (0/0) for narrow Gaussians.
+        c = self.center_array
+        ordered = np.sort(c)
+        right = np.clip(np.searchsorted(ordered, z), 0, c.size - 1)
+        left = np.maximum(right - 1, 0)
+        nearest = np.minimum(np.abs(z - ordered[left]), np.abs(z - ordered[right]))
+        diff = z[:, None] - c[None, :]
+        g = np.exp((nearest[:, None] ** 2 - diff * diff) * (0.5 / self.width))
+        return g / g.sum(axis=1, keepdims=True)
+
+    def derivative(self, phase: np.ndarray | float) -> np.ndarray:
+        """d psi_k / d z, shape (n_phases, K): psi_k (c_k - sum_j psi_j c_j) / h.
+
+        Divide by the duration in seconds to get velocities in real time units.
+        """
+        psi = self(phase)
+        c = self.center_array
+        return psi * (c[None, :] - (psi @ c)[:, None]) / self.width
+
+
+def _check_phase(phase: np.ndarray | float) -> np.ndarray:
+    z = np.atleast_1d(np.asarray(phase, dtype=float))
+    if z.ndim != 1:
+        raise ValueError(f"phase must be a scalar or a 1-d array, got shape {z.shape}")
+    if not np.all(np.isfinite(z)) or z.size and (z.min() < -1e-9 or z.max() > 1 + 1e-9):
+        raise ValueError("phase values must be finite and within [0, 1]")
+    return z
+
+
+class SampledBasis:
+    """A basis evaluated on one phase grid, with a fast A^T Y for the regression.
+
+    A normalized Gaussian is negligible far from its center, so A (n, K) is banded. The projection
+    splits the grid into blocks of L steps and multiplies each block only with the few basis
+    functions active in it: one batched matrix product per demonstration, about K / active times
+    fewer operations than the dense product, identical to it in double precision.
+    """
+
+    def __init__(self, basis: GaussianBasis, phase: np.ndarray) -> None:
+        self.phase = _check_phase(phase)
+        self.values = basis(self.phase)  # A, (n, K)
+        n, k = self.values.shape
+        self.gram = self.values.T @ self.values  # A^T A, (K, K)
+        self._blocks: np.ndarray | None = None
+        block = max(16, (2 * n) // k)  # few large blocks: each block is one small matrix product
+        n_blocks = n // block
+        if n_blocks >= 2 and k >= 8:
+            main = self.values[: n_blocks * block].reshape(n_blocks, block, k)
+            rowmax = main.max(axis=2, keepdims=True)
+            active = (main > _NEGLIGIBLE * rowmax).any(axis=1)  # (n_blocks, K)
+            lo = active.argmax(axis=1)
+            hi = k - active[:, ::-1].argmax(axis=1)
+            width = int((hi - lo).max())
+            if width <= 0.75 * k:
+                lo = np.minimum(lo, k - width)
+                cols = lo[:, None] + np.arange(width)[None, :]  # (n_blocks, width)
+                self._blocks = np.ascontiguousarray(
+                    np.take_along_axis(main, cols[:, None, :], axis=2).transpose(0, 2, 1))
+                scatter = np.zeros((k, n_blocks * width))
+                scatter[cols.ravel(), np.arange(n_blocks * width)] = 1.0
+                self._scatter = scatter
+                self._block = block
+                self._n_main = n_blocks * block
+                self._tail_t = np.ascontiguousarray(self.values[self._n_main:].T)
+
+    def project(self, y: np.ndarray) -> np.ndarray:
+        """A^T y for y of shape (n, D) or a stack (N, n, D): the regression's right-hand side."""
+        if self._blocks is None:
+            return np.matmul(self.values.T, y)
+        nb, width, block = self._blocks.shape
+        lead = y.shape[:-2]
+        d = y.shape[-1]
+        main = y[..., : self._n_main, :].reshape(*lead, nb, block, d)
+        parts = np.matmul(self._blocks, main).reshape(*lead, nb * width, d)
+        out = np.matmul(self._scatter, parts)
+        if self._n_main < y.shape[-2]:
+            out += np.matmul(self._tail_t, y[..., self._n_main:, :])
+        return out

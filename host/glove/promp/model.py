@@ -1,0 +1,393 @@
+"""The probabilistic movement primitive: a Gaussian over basis weights shared by all joints.
+
+A trajectory of D joints is y(z) = Phi(z) w with Phi(z) = I_D (x) psi(z)^T (psi: the K basis values
+at phase z) and one weight vector w of D K entries, joint-major (w[d K + k], the layout of
+movement_primitives). w ~ N(mu_w, Sigma_w) with a full Sigma_w, so the model captures how joints
+co-vary, which is what conditioning on a via point exploits.
+
+Every query works from the K-sized per-step basis values: the marginal covariance at a step is a
+(D x DK)(DK x DK)(DK x D) product, and the (D steps)^2 covariance of a whole trajectory is never
+formed.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+from scipy import linalg
+
+from . import em
+from .basis import GaussianBasis, SampledBasis, _check_phase, phase_grid
+
+# Default standard deviation of the isotropic prior added to every weight (see ProMP.fit).
+DEFAULT_PRIOR_STD = 1e-2
+# Rows of a trajectory processed together by the variance queries (bounds their scratch memory).
+_CHUNK = 4096
+
+
+@dataclass(frozen=True)
+class ViaPoint:
+    """A desired position at a phase, for all joints or a subset.
+
+    `value` has one entry per selected joint; `std` is the precision to which the conditioned
+    trajectory should pass through it (0 = exactly), a scalar or one value per selected joint.
+    """
+
+    phase: float
+    value: Sequence[float] | np.ndarray
+    joints: Sequence[int] | None = None
+    std: float | Sequence[float] | np.ndarray = 0.0
+
+
+@dataclass(frozen=True)
+class FitReport:
+    """How a ProMP was estimated (kept with the model and saved with it)."""
+
+    method: str
+    n_demos: int
+    ridge: float
+    prior_std: float
+    prior_strength: float = 0.0
+    iterations: int = 0
+    objective: tuple[float, ...] = field(default=())
+
+
+class ProMP:
+    """A ProMP over D joints with K basis functions. Build one with ProMP.fit(demos) or load()."""
+
+    def __init__(self, basis: GaussianBasis, weight_mean: np.ndarray, weight_cov: np.ndarray,
+                 noise_var: float = 0.0, joint_names: Sequence[str] | None = None,
+                 fit_report: FitReport | None = None) -> None:
+        mean = np.asarray(weight_mean, dtype=float)
+        cov = np.asarray(weight_cov, dtype=float)
+        k = basis.n_basis
+        if mean.ndim != 1 or mean.size % k or mean.size == 0:
+            raise ValueError(f"weight_mean must have D*{k} entries, got shape {mean.shape}")
+        if cov.shape != (mean.size, mean.size):
+            raise ValueError(f"weight_cov must be {mean.size}x{mean.size}, got {cov.shape}")
+        if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(cov))):
+            raise ValueError("weight mean and covariance must be finite")
+        if not (np.isfinite(noise_var) and noise_var >= 0):
+            raise ValueError(f"noise_var must be >= 0, got {noise_var}")
+        self.basis = basis
+        self.weight_mean = mean
+        self.weight_cov = 0.5 * (cov + cov.T)
+        self.noise_var = float(noise_var)
+        self.n_joints = mean.size // k
+        if joint_names is not None and len(joint_names) != self.n_joints:
+            raise ValueError(f"{len(joint_names)} joint names for {self.n_joints} joints")
+        self.joint_names = None if joint_names is None else [str(n) for n in joint_names]
+        self.fit_report = fit_report
+
+    @property
+    def n_basis(self) -> int:
+        return self.basis.n_basis
+
+    def __repr__(self) -> str:
+        how = f", fitted by {self.fit_report.method} on {self.fit_report.n_demos} demos" if self.fit_report else ""
+        return f"ProMP({self.n_joints} joints, {self.n_basis} basis functions{how})"
+
+    # ------------------------------------------------------------------ learning
+    @classmethod
+    def fit(cls, demos: Sequence[np.ndarray] | np.ndarray, n_basis: int = 20, *,
+            basis: GaussianBasis | None = None, times: Sequence[np.ndarray] | None = None,
+            ridge: float = 1e-12, prior_std: float = DEFAULT_PRIOR_STD, method: str = "ridge",
+            prior_strength: float = 1.0, max_iter: int = 100, tol: float = 1e-9,
+            joint_names: Sequence[str] | None = None) -> "ProMP":
+        """Learn a ProMP from demonstrations, each an array (T_i, D); lengths may differ.
+
+        Each demonstration is mapped to phase [0, 1] (evenly spaced, or from its sample `times`).
+
+        method="ridge" (the original study's estimator): per-demonstration ridge regression
+        w_i = (A^T A + ridge I)^-1 A^T y_i, then mu_w = mean of the w_i and Sigma_w = their sample
+        covariance (N - 1 normalization) + prior_std^2 I. The added term is an isotropic prior of
+        std prior_std (joint units) on every weight; with few demonstrations the sample covariance
+        is singular (rank N - 1: rank one for two demonstrations) and this term is what makes
+        conditioning and likelihoods well defined. prior_std=0 gives the bare sample covariance
+        (exactly movement_primitives' weights and statistics). With one demonstration Sigma_w is
+        prior_std^2 I.
+
+        method="em": maximum a posteriori by expectation-maximization with observation noise,
+        started from the ridge estimate; the prior on Sigma_w is worth `prior_strength`
+        demonstrations of spread prior_std (prior_strength=0: maximum likelihood).
+        """
+        if method not in ("ridge", "em"):
+            raise ValueError(f"method must be 'ridge' or 'em', got {method!r}")
+        if not (np.isfinite(ridge) and ridge >= 0):
+            raise ValueError(f"ridge must be >= 0, got {ridge}")
+        if not (np.isfinite(prior_std) and prior_std >= 0):
+            raise ValueError(f"prior_std must be >= 0, got {prior_std}")
+        if not (np.isfinite(prior_strength) and prior_strength >= 0):
+            raise ValueError(f"prior_strength must be >= 0, got {prior_strength}")
+        basis = basis if basis is not None else GaussianBasis(n_basis)
+        groups, n_joints = _statistics(demos, basis, times, ridge)
+        k = basis.n_basis
+        n_demos = sum(len(g.sq) for g in groups)
+
+        # Ridge regression, one Cholesky per distinct phase grid.
+        weights, sse = [], 0.0
+        for g in groups:
+            # The K x K system is well conditioned (normalized, overlapping Gaussians), so one
+            # inverse applied to every demonstration is as accurate as separate solves, and faster.
+            chol = linalg.cho_factor(g.gram + ridge * np.eye(k), lower=True, check_finite=False)
+            inv = linalg.cho_solve(chol, np.eye(k), check_finite=False)
+            w = np.matmul(g.rhs.reshape(-1, n_joints, k), inv).reshape(-1, n_joints * k)
+            gw = em._block_apply(g.gram, w.T, n_joints).T
+            sse += float(np.sum(np.maximum(g.sq - 2 * np.sum(g.rhs * w, 1) + np.sum(w * gw, 1), 0)))
+            weights.append(w)
+        w = np.concatenate(weights)
+        if not np.all(np.isfinite(w)):
+            raise ValueError("the regression gave non-finite weights: raise `ridge` or lower n_basis")
+        mean = w.mean(axis=0)
+        if n_demos > 1:
+            centered = w - mean
+            cov = centered.T @ centered / (n_demos - 1)
+        elif prior_std > 0:
+            cov = np.zeros((mean.size, mean.size))
+        else:
+            raise ValueError("one demonstration has no spread: give prior_std > 0 to get a "
+                             "covariance (prior_std^2 I), or record more demonstrations")
+        cov[np.diag_indices_from(cov)] += prior_std**2
+        n_total = sum(len(g.sq) * g.n_samples for g in groups) * n_joints
+        scale = sum(float(g.sq.sum()) for g in groups) / n_total
+        noise_floor = 1e-12 * max(scale, 1.0)
+        noise = max(sse / n_total, noise_floor)
+        report = FitReport("ridge", n_demos, float(ridge), float(prior_std))
+        if method == "em":
+            if prior_strength > 0 and prior_std == 0:
+                raise ValueError("MAP EM needs prior_std > 0 (or prior_strength=0 for maximum likelihood)")
+            result = em.fit(groups, mean, cov, noise, n_joints, prior_var=prior_std**2,
+                            prior_strength=float(prior_strength), noise_floor=noise_floor,
+                            max_iter=max_iter, tol=tol)
+            mean, cov, noise = result.mean, result.cov, result.noise_var
+            report = FitReport("em", n_demos, float(ridge), float(prior_std), float(prior_strength),
+                               len(result.objective) - 1, tuple(result.objective))
+        return cls(basis, mean, cov, noise, joint_names=joint_names, fit_report=report)
+
+    # ------------------------------------------------------------------ trajectories
+    def _phase(self, steps: int | np.ndarray) -> np.ndarray:
+        if np.ndim(steps) == 0:
+            return phase_grid(steps)
+        return _check_phase(steps)
+
+    @property
+    def _mean_matrix(self) -> np.ndarray:
+        return self.weight_mean.reshape(self.n_joints, self.n_basis).T  # (K, D)
+
+    def mean_trajectory(self, steps: int | np.ndarray = 3001) -> np.ndarray:
+        """Mean positions (n, D) at `steps` evenly spaced phases, or at the given phases."""
+        return self.basis(self._phase(steps)) @ self._mean_matrix
+
+    def mean_velocity(self, steps: int | np.ndarray = 3001, duration: float = 15.0) -> np.ndarray:
+        """Mean velocities (n, D) in joint units per second for a movement lasting `duration` s."""
+        _check_duration(duration)
+        return self.basis.derivative(self._phase(steps)) @ self._mean_matrix / duration
+
+    def var_trajectory(self, steps: int | np.ndarray = 3001) -> np.ndarray:
+        """Marginal variance (n, D) of every joint at every step."""
+        return _diag_quadratic(self.basis, self._phase(steps), self.weight_cov, self.n_joints, False)
+
+    def std_trajectory(self, steps: int | np.ndarray = 3001) -> np.ndarray:
+        """Marginal standard deviation (n, D) of every joint at every step."""
+        return np.sqrt(self.var_trajectory(steps))
+
+    def std_velocity(self, steps: int | np.ndarray = 3001, duration: float = 15.0) -> np.ndarray:
+        """Standard deviation (n, D) of the velocities, joint units per second."""
+        _check_duration(duration)
+        var = _diag_quadratic(self.basis, self._phase(steps), self.weight_cov, self.n_joints, True)
+        return np.sqrt(var) / duration
+
+    def cov_trajectory(self, steps: int | np.ndarray = 3001) -> np.ndarray:
+        """Joint covariance (n, D, D) at every step: Phi_t Sigma_w Phi_t^T, computed block-wise."""
+        z = self._phase(steps)
+        d, k = self.n_joints, self.n_basis
+        s = self.weight_cov.reshape(d, k, d * k)
+        out = np.empty((z.size, d, d))
+        chunk = max(1, _CHUNK // (4 * d))
+        for start in range(0, z.size, chunk):
+            a = self.basis(z[start:start + chunk])  # (c, K)
+            left = np.matmul(a[None], s).reshape(d, a.shape[0], d, k)  # psi^T S_{d,e} blocks
+            out[start:start + a.shape[0]] = np.einsum("dtek,tk->tde", left, a)
+        return 0.5 * (out + out.transpose(0, 2, 1))
+
+    def sample(self, n_samples: int, steps: int | np.ndarray = 3001,
+               rng: np.random.Generator | int | None = None) -> np.ndarray:
+        """Random trajectories (n_samples, n, D) drawn from the ProMP."""
+        rng = np.random.default_rng(rng)
+        lfac = em.factor(self.weight_cov)
+        w = self.weight_mean[None, :] + rng.standard_normal((int(n_samples), lfac.shape[1])) @ lfac.T
+        a = self.basis(self._phase(steps))
+        return np.matmul(a, w.reshape(-1, self.n_joints, self.n_basis).transpose(0, 2, 1))
+
+    def log_likelihood(self, trajectory: np.ndarray, phase: np.ndarray | None = None) -> float:
+        """log p(trajectory) under the ProMP with its observation noise; trajectory (n, D).
+
+        The trajectory is mapped to phase [0, 1] evenly unless `phase` is given. Needs noise_var > 0
+        (a fitted model always has it): without noise a trajectory of more than K steps per joint
+        has no density.
+        """
+        y = np.asarray(trajectory, dtype=float)
+        if y.ndim != 2 or y.shape[1] != self.n_joints:
+            raise ValueError(f"trajectory must have shape (n, {self.n_joints}), got {y.shape}")
+        if not np.all(np.isfinite(y)):
+            raise ValueError("trajectory contains NaN or infinite values")
+        if self.noise_var <= 0:
+            raise ValueError("log_likelihood needs a model with observation noise (noise_var > 0)")
+        z = phase_grid(y.shape[0]) if phase is None else _check_phase(phase)
+        if z.size != y.shape[0]:
+            raise ValueError(f"{z.size} phases for {y.shape[0]} samples")
+        sampled = SampledBasis(self.basis, z)
+        group = em.DemoGroup(sampled.gram, sampled.project(y).T.reshape(1, -1),
+                             np.array([np.vdot(y, y)]), y.shape[0])
+        return float(em.log_likelihood([group], self.weight_mean, self.weight_cov,
+                                       self.noise_var, self.n_joints)[0])
+
+    # ------------------------------------------------------------------ conditioning
+    def condition(self, phase: float | Sequence[float], value: np.ndarray | Sequence[float],
+                  joints: Sequence[int] | None = None, std: float | np.ndarray = 0.0) -> "ProMP":
+        """The ProMP conditioned on passing through `value` at `phase` (within `std`).
+
+        phase may be a list of phases, with value then (n_phases, n_selected_joints); `joints`
+        selects the joints the values are for (default all) and applies to every phase.
+        """
+        phases = np.atleast_1d(np.asarray(phase, dtype=float))
+        values = np.asarray(value, dtype=float).reshape(phases.size, -1)
+        stds = np.broadcast_to(np.asarray(std, dtype=float), values.shape)
+        return self.condition_via([ViaPoint(float(p), v, joints, s)
+                                   for p, v, s in zip(phases, values, stds)])
+
+    def condition_via(self, vias: Sequence[ViaPoint]) -> "ProMP":
+        """The ProMP conditioned on several via points at once (one Gaussian update)."""
+        d, k = self.n_joints, self.n_basis
+        rows, targets, variances = [], [], []
+        for i, via in enumerate(vias):
+            joints = np.arange(d) if via.joints is None else np.asarray(via.joints, dtype=int).ravel()
+            if joints.size == 0 or joints.min() < 0 or joints.max() >= d or len(set(joints)) != joints.size:
+                raise ValueError(f"via point {i}: joints must be distinct indices in 0..{d - 1}")
+            value = np.asarray(via.value, dtype=float).ravel()
+            std = np.broadcast_to(np.asarray(via.std, dtype=float).ravel(), value.shape) \
+                if np.size(via.std) in (1, value.size) else None
+            if value.size != joints.size or std is None:
+                raise ValueError(f"via point {i}: {value.size} values / {np.size(via.std)} stds "
+                                 f"for {joints.size} joints")
+            if not (np.all(np.isfinite(value)) and np.all(np.isfinite(std)) and np.all(std >= 0)):
+                raise ValueError(f"via point {i}: values must be finite and stds finite and >= 0")
+            psi = self.basis(_check_phase(via.phase))[0]
+            h = np.zeros((joints.size, d * k))
+            for r, j in enumerate(joints):
+                h[r, j * k:(j + 1) * k] = psi
+            rows.append(h)
+            targets.append(value)
+            variances.append(std**2)
+        if not rows:
+            return self
+        h, y, r = np.vstack(rows), np.concatenate(targets), np.concatenate(variances)
+        sh = self.weight_cov @ h.T  # Sigma H^T
+        s = h @ sh
+        s[np.diag_indices_from(s)] += r
+        try:
+            chol = linalg.cho_factor(s, lower=True, check_finite=False)
+            gain = linalg.cho_solve(chol, sh.T, check_finite=False).T  # Sigma H^T S^-1
+        except linalg.LinAlgError:
+            raise ValueError(
+                "the via points are incompatible with the model's covariance (it has no variance "
+                "there): fit with prior_std > 0, or give the via points a std > 0") from None
+        mean = self.weight_mean + gain @ (y - h @ self.weight_mean)
+        cov = self.weight_cov - gain @ sh.T
+        return ProMP(self.basis, mean, cov, self.noise_var, self.joint_names, self.fit_report)
+
+    # ------------------------------------------------------------------ control
+    def gains(self, steps: int | np.ndarray = 3001, limits: "ImpedanceLimits | None" = None):
+        """Variance-aware impedance gains at each step: see glove.promp.gains.impedance_gains."""
+        from .gains import impedance_gains
+        return impedance_gains(self, steps, limits)
+
+
+def _check_duration(duration: float) -> None:
+    if not (np.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration must be positive seconds, got {duration}")
+
+
+def _diag_quadratic(basis: GaussianBasis, z: np.ndarray, cov: np.ndarray, d: int, deriv: bool) -> np.ndarray:
+    """psi_t^T Sigma_{jj} psi_t for every step t and joint j (only the diagonal blocks are used)."""
+    k = basis.n_basis
+    blocks = cov.reshape(d, k, d, k)[np.arange(d), :, np.arange(d), :]  # (D, K, K)
+    stacked = blocks.transpose(1, 0, 2).reshape(k, d * k)
+    out = np.empty((z.size, d))
+    for start in range(0, z.size, _CHUNK):
+        zc = z[start:start + _CHUNK]
+        a = basis.derivative(zc) if deriv else basis(zc)
+        left = (a @ stacked).reshape(a.shape[0], d, k)
+        out[start:start + a.shape[0]] = np.einsum("tdk,tk->td", left, a)
+    return np.maximum(out, 0.0)
+
+
+def _statistics(demos, basis: GaussianBasis, times, ridge: float) -> tuple[list[em.DemoGroup], int]:
+    """Validate the demonstrations and reduce them to regression statistics, grouped by phase grid."""
+    if isinstance(demos, np.ndarray) and demos.ndim == 3:
+        arrays = list(demos)
+        stacked = demos.astype(float, copy=False)
+    else:
+        arrays = list(demos)
+        stacked = None
+    if not arrays:
+        raise ValueError("no demonstrations given")
+    if times is not None and len(times) != len(arrays):
+        raise ValueError(f"{len(times)} time vectors for {len(arrays)} demonstrations")
+    k = basis.n_basis
+    n_joints = None
+    shapes = []
+    for i, demo in enumerate(arrays):
+        shape = np.shape(demo)
+        if len(shape) != 2:
+            raise ValueError(f"demonstration {i} must be a (samples, joints) array, got shape {shape}")
+        if n_joints is None:
+            n_joints = shape[1]
+        if shape[1] != n_joints or n_joints == 0:
+            raise ValueError(f"demonstration {i} has {shape[1]} joints, demonstration 0 has {n_joints}")
+        if shape[0] < 2:
+            raise ValueError(f"demonstration {i} has {shape[0]} samples; at least 2 are needed")
+        if shape[0] < k and ridge <= 1e-8:
+            raise ValueError(f"demonstration {i} has {shape[0]} samples, fewer than the {k} basis "
+                             "functions: lower n_basis or give a ridge > 1e-8")
+        shapes.append(shape[0])
+
+    def phase_of(i: int):
+        if times is None:
+            return shapes[i], None
+        t = np.asarray(times[i], dtype=float)
+        if t.shape != (shapes[i],) or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+            raise ValueError(f"times[{i}] must be {shapes[i]} finite, strictly increasing values")
+        return ("times", i), (t - t[0]) / (t[-1] - t[0])
+
+    groups: dict = {}
+    for i in range(len(arrays)):
+        key, z = phase_of(i)
+        groups.setdefault(key, (z, []))[1].append(i)
+    result = []
+    for key, (z, members) in groups.items():
+        sampled = SampledBasis(basis, phase_grid(key) if z is None else z)
+        if stacked is not None and len(groups) == 1:
+            y = stacked
+            sq = np.einsum("nij,nij->n", y, y)
+            rhs = sampled.project(y)  # (N, K, D)
+        else:
+            sq = np.empty(len(members))
+            rhs = np.empty((len(members), k, n_joints))
+            for j, i in enumerate(members):
+                y = np.asarray(arrays[i], dtype=float)
+                sq[j] = np.vdot(y, y)  # NaN and inf propagate: a one-pass finiteness check
+                if not np.isfinite(sq[j]):
+                    break
+                rhs[j] = sampled.project(y)  # while y is still in cache
+        if rhs is None or not np.all(np.isfinite(sq)):
+            for i in members:
+                bad = np.argwhere(~np.isfinite(np.asarray(arrays[i], dtype=float)))
+                if bad.size:
+                    raise ValueError(f"demonstration {i} has a NaN or infinite value at sample "
+                                     f"{bad[0][0]}, joint {bad[0][1]}")
+            raise ValueError("demonstration values are too large (their squares overflow)")
+        result.append(em.DemoGroup(sampled.gram, rhs.transpose(0, 2, 1).reshape(len(members), -1),
+                                   sq, len(sampled.phase)))
+    return result, n_joints

@@ -1,0 +1,60 @@
+"""Figure-3-style plots: the demonstrations as lines, the ProMP mean and its +-2 std band.
+
+Built on matplotlib's object API with the Agg canvas (no pyplot, no display, no global state), so
+it works on a headless machine and inside tests.
+"""
+from __future__ import annotations
+
+import os
+from typing import Sequence
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from .basis import phase_grid
+from .model import ProMP
+
+
+def plot_promp(promp: ProMP, demos: Sequence[np.ndarray] = (), joints: Sequence[int] | None = None,
+               path: str | os.PathLike | None = None, *, duration: float | None = None,
+               n_steps: int = 500, title: str | None = None, n_std: float = 2.0) -> Figure:
+    """One panel per chosen joint: demonstrations (thin lines), mean (thick), mean +- n_std std.
+
+    The x axis is the phase, or the time in seconds when `duration` is given (every demonstration
+    is then stretched to that duration, as the ProMP does). Saves a PNG when `path` is given.
+    """
+    d = promp.n_joints
+    joints = list(range(min(d, 6))) if joints is None else [int(j) for j in joints]
+    if not joints or min(joints) < 0 or max(joints) >= d:
+        raise ValueError(f"joints must be indices in 0..{d - 1}, got {joints}")
+    for i, demo in enumerate(demos):
+        if np.ndim(demo) != 2 or np.shape(demo)[1] != d:
+            raise ValueError(f"demonstration {i} must have shape (samples, {d})")
+    z = phase_grid(n_steps)
+    scale = 1.0 if duration is None else float(duration)
+    mean, std = promp.mean_trajectory(z), promp.std_trajectory(z)
+    cols = min(3, len(joints))
+    rows = -(-len(joints) // cols)
+    fig = Figure(figsize=(4.2 * cols, 2.8 * rows), layout="constrained")
+    FigureCanvasAgg(fig)
+    names = promp.joint_names or [f"joint {j}" for j in range(d)]
+    for n, j in enumerate(joints):
+        ax = fig.add_subplot(rows, cols, n + 1)
+        ax.fill_between(z * scale, mean[:, j] - n_std * std[:, j], mean[:, j] + n_std * std[:, j],
+                        color="tab:blue", alpha=0.25, linewidth=0, label=f"mean \u00b1 {n_std:g} std")
+        for i, demo in enumerate(demos):
+            demo = np.asarray(demo, dtype=float)
+            ax.plot(phase_grid(len(demo)) * scale, demo[:, j], color="0.35", linewidth=0.7,
+                    alpha=0.8, label="demonstrations" if i == 0 else None)
+        ax.plot(z * scale, mean[:, j], color="tab:blue", linewidth=2.0, label="ProMP mean")
+        ax.set_title(names[j], fontsize=10)
+        ax.set_xlabel("phase" if duration is None else "time (s)")
+        ax.grid(True, alpha=0.3)
+        if n == 0:
+            ax.legend(fontsize=8, loc="best")
+    if title:
+        fig.suptitle(title)
+    if path is not None:
+        fig.savefig(path, dpi=110)
+    return fig

@@ -1,0 +1,69 @@
+import numpy as np
+import pytest
+from movement_primitives.promp import ProMP as ReferenceProMP
+
+from glove.promp import GaussianBasis, movement_primitives_width, phase_grid, reproduction_phase
+from glove.promp.basis import SampledBasis
+
+
+def test_default_basis_is_movement_primitives_convention():
+    for k in (5, 20, 30):
+        basis = GaussianBasis(k)
+        assert basis.width == pytest.approx(-1.0 / (8 * k**2 * np.log(0.7)), rel=1e-15)
+        assert np.allclose(basis.center_array, np.linspace(0, 1, k))
+        t = np.linspace(0, 1, 257)
+        reference = ReferenceProMP(2, k)._rbfs_1d_sequence(t.copy()).T
+        assert np.abs(basis(t) - reference).max() <= 1e-12
+
+
+def test_basis_is_a_partition_of_unity_even_when_narrow():
+    basis = GaussianBasis(4, width=1e-5)  # far from every center the raw Gaussians underflow
+    values = basis(np.linspace(0, 1, 101))
+    assert np.all(np.isfinite(values))
+    assert np.allclose(values.sum(axis=1), 1.0)
+
+
+def test_derivative_matches_finite_differences_and_reference():
+    basis = GaussianBasis(12)
+    z = np.linspace(0.01, 0.99, 50)
+    eps = 1e-6
+    numeric = (basis(z + eps) - basis(z - eps)) / (2 * eps)
+    assert np.abs(basis.derivative(z) - numeric).max() < 1e-5 * np.abs(numeric).max()
+    t = np.linspace(0, 1, 80)
+    reference = ReferenceProMP(1, 12)._rbfs_derivative_1d_sequence(t.copy()).T
+    assert np.abs(basis.derivative(t) - reference).max() <= 1e-10 * np.abs(reference).max()
+
+
+@pytest.mark.parametrize("k,n", [(20, 3000), (30, 3001), (8, 97), (3, 50)])
+def test_banded_projection_equals_dense_product(k, n):
+    sampled = SampledBasis(GaussianBasis(k), phase_grid(n))
+    y = np.random.default_rng(k).standard_normal((4, n, 5))
+    dense = np.matmul(sampled.values.T, y)
+    assert np.abs(sampled.project(y) - dense).max() <= 1e-13 * np.abs(dense).max()
+    assert np.abs(sampled.project(y[0]) - dense[0]).max() <= 1e-13 * np.abs(dense).max()
+
+
+def test_custom_centers_and_width_are_validated():
+    basis = GaussianBasis(3, width=0.01, centers=(0.0, 0.3, 1.0))
+    assert basis.centers == (0.0, 0.3, 1.0)
+    with pytest.raises(ValueError):
+        GaussianBasis(3, centers=(0.0, 1.0))
+    with pytest.raises(ValueError):
+        GaussianBasis(3, width=-1.0)
+    with pytest.raises(ValueError):
+        GaussianBasis(0)
+    with pytest.raises(ValueError, match="within"):
+        basis(np.array([0.5, 1.2]))
+    with pytest.raises(ValueError):
+        basis(np.array([np.nan]))
+
+
+def test_reproduction_phase_has_the_requested_rate():
+    z = reproduction_phase(15.0, 200.0)
+    assert z.size == 3001
+    assert np.allclose(np.diff(z) * 15.0, 1 / 200)
+    assert movement_primitives_width(20) == GaussianBasis(20).width
+    with pytest.raises(ValueError):
+        reproduction_phase(-1.0)
+    with pytest.raises(ValueError):
+        phase_grid(1)

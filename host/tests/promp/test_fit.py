@@ -1,0 +1,124 @@
+"""The paper's estimator against movement_primitives on the same data and basis (1e-8 relative)."""
+import numpy as np
+import pytest
+from movement_primitives.promp import ProMP as ReferenceProMP
+
+from glove.promp import ProMP
+
+from .conftest import make_demos
+
+TOL = 1e-8
+
+
+def rel(a, b):
+    return np.abs(np.asarray(a) - np.asarray(b)).max() / max(np.abs(b).max(), 1e-300)
+
+
+def reference(demos, k):
+    mp = ReferenceProMP(demos[0].shape[1], k)
+    w = np.array([mp.weights(np.linspace(0, 1, len(y)), y) for y in demos])
+    mp.from_weight_distribution(w.mean(axis=0), np.cov(w, rowvar=False))
+    return mp, w
+
+
+@pytest.mark.parametrize("vary", [False, True])
+def test_weights_mean_and_covariance_match_reference(vary):
+    demos = make_demos(7, 4, 150, seed=3, vary_lengths=vary)
+    mp, w = reference(demos, 9)
+    promp = ProMP.fit(demos, 9, prior_std=0.0)
+    assert rel(promp.weight_mean, w.mean(axis=0)) < TOL
+    assert rel(promp.weight_cov, np.cov(w, rowvar=False)) < TOL
+    t = np.linspace(0, 1, 200)
+    assert rel(promp.mean_trajectory(200), mp.mean_trajectory(t.copy())) < TOL
+    assert rel(promp.var_trajectory(200), mp.var_trajectory(t.copy())) < TOL
+    assert rel(promp.std_trajectory(200) ** 2, mp.var_trajectory(t.copy())) < TOL
+    dense = mp.cov_trajectory(t.copy()).reshape(4, 200, 4, 200)
+    per_step = np.einsum("dtet->tde", dense)
+    assert rel(promp.cov_trajectory(200), per_step) < TOL
+
+
+def test_velocities_are_in_seconds():
+    demos = make_demos(5, 3, 100, seed=4)
+    mp, _ = reference(demos, 8)
+    promp = ProMP.fit(demos, 8, prior_std=0.0)
+    t = np.linspace(0, 1, 120)
+    per_phase = mp.mean_velocities(t.copy())
+    assert rel(promp.mean_velocity(120, duration=1.0), per_phase) < TOL
+    assert rel(promp.mean_velocity(120, duration=15.0), per_phase / 15.0) < TOL
+    assert rel(promp.std_velocity(120, duration=15.0), np.sqrt(mp.var_velocities(t.copy())) / 15.0) < 1e-7
+    # Against the position trajectory: finite differences over 15 s.
+    z = np.linspace(0, 1, 3001)
+    q = promp.mean_trajectory(z)
+    numeric = np.gradient(q, z * 15.0, axis=0)
+    assert np.abs(promp.mean_velocity(z, 15.0) - numeric)[5:-5].max() < 1e-3 * np.abs(numeric).max()
+
+
+def test_sample_times_are_mapped_to_phase():
+    demos = make_demos(4, 2, 90, seed=5)
+    rng = np.random.default_rng(0)
+    times = [np.cumsum(rng.uniform(0.5, 1.5, len(y))) for y in demos]  # jittery time stamps
+    mp = ReferenceProMP(2, 7)
+    w = np.array([mp.weights(t - t[0], y) for t, y in zip(times, demos)])
+    promp = ProMP.fit(demos, 7, times=times, prior_std=0.0)
+    assert rel(promp.weight_mean, w.mean(axis=0)) < TOL
+    assert rel(promp.weight_cov, np.cov(w, rowvar=False)) < TOL
+
+
+def test_stacked_array_equals_list():
+    demos = make_demos(5, 3, 200, seed=6)
+    a = ProMP.fit(demos, 10)
+    b = ProMP.fit(np.stack(demos), 10)
+    assert rel(b.weight_mean, a.weight_mean) < 1e-12
+    assert rel(b.weight_cov, a.weight_cov) < 1e-12
+
+
+def test_prior_is_added_to_the_sample_covariance():
+    demos = make_demos(2, 13, 300, seed=7)
+    bare = ProMP.fit(demos, 10, prior_std=0.0)
+    assert np.linalg.matrix_rank(bare.weight_cov) == 1  # two demonstrations: rank one
+    reg = ProMP.fit(demos, 10, prior_std=0.05)
+    assert np.allclose(reg.weight_cov, bare.weight_cov + 0.05**2 * np.eye(130))
+    assert np.linalg.eigvalsh(reg.weight_cov).min() > 0.9 * 0.05**2
+    assert reg.noise_var > 0 and reg.fit_report.n_demos == 2
+
+
+def test_one_demonstration_gives_the_documented_prior():
+    demo = make_demos(1, 3, 100, seed=8)
+    promp = ProMP.fit(demo, 6, prior_std=0.02)
+    assert np.allclose(promp.weight_cov, 0.02**2 * np.eye(18))
+    assert np.all(np.isfinite(promp.std_trajectory(50)))
+    with pytest.raises(ValueError, match="one demonstration"):
+        ProMP.fit(demo, 6, prior_std=0.0)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_values_are_reported_with_their_place(bad):
+    demos = make_demos(3, 3, 100, seed=9)
+    demos[2][41, 1] = bad
+    with pytest.raises(ValueError, match="demonstration 2 .* sample 41, joint 1"):
+        ProMP.fit(demos, 8)
+    with pytest.raises(ValueError, match="demonstration 2"):
+        ProMP.fit(np.stack(demos), 8)
+
+
+def test_malformed_demonstrations_are_rejected():
+    demos = make_demos(3, 3, 100, seed=10)
+    with pytest.raises(ValueError, match="demonstration 1 has 2 joints"):
+        ProMP.fit([demos[0], demos[1][:, :2], demos[2]], 8)
+    with pytest.raises(ValueError, match="no demonstrations"):
+        ProMP.fit([], 8)
+    with pytest.raises(ValueError, match="shape"):
+        ProMP.fit([demos[0][:, 0]], 8)
+    with pytest.raises(ValueError, match="fewer than"):
+        ProMP.fit([d[:5] for d in demos], 8)
+    with pytest.raises(ValueError, match="at least 2"):
+        ProMP.fit([d[:1] for d in demos], 1, ridge=1.0)
+    with pytest.raises(ValueError, match="method"):
+        ProMP.fit(demos, 8, method="magic")
+    with pytest.raises(ValueError, match="time vectors"):
+        ProMP.fit(demos, 8, times=[np.arange(100)] * 2)
+    with pytest.raises(ValueError, match="increasing"):
+        ProMP.fit(demos, 8, times=[np.zeros(100)] * 3)
+    # Short demonstrations work with a real ridge, and the result is finite.
+    short = ProMP.fit([d[:5] for d in demos], 8, ridge=1e-3)
+    assert np.all(np.isfinite(short.weight_mean)) and np.all(np.isfinite(short.std_trajectory(20)))
