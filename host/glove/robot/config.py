@@ -86,8 +86,10 @@ class SceneConfig:
     table_height: float = 0.72
     table_center: tuple[float, float] = (0.32, 0.05)
     table_size: tuple[float, float] = (0.3, 0.45)   # half extents x, y
-    cup_a_xy: tuple[float, float] = (0.28, 0.18)    # the cup the robot picks up
-    cup_b_xy: tuple[float, float] = (0.30, 0.04)    # the cup it is stacked into
+    cup_a_xy: tuple[float, float] = (0.31, 0.22)    # the cup the robot picks up
+    cup_b_xy: tuple[float, float] = (0.35, 0.12)    # the cup it is stacked into
+    # Arm posture at reset (ARM_JOINTS order): hand above the table, in front of the robot.
+    home_arm: tuple[float, ...] = (-0.6, 0.5, 0.0, 1.2, 0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         steps = self.control_period / self.timestep

@@ -168,9 +168,12 @@ def _add_cup(spec: mujoco.MjSpec, name: str, xy: tuple[float, float], z: float,
     """A hollow tapered cup: a disc floor and `segments` slanted boxes for the wall."""
     body = spec.worldbody.add_body(name=name, pos=[xy[0], xy[1], z])
     body.add_freejoint(name=f"{name}_free")
+    # The wall starts inside the floor disc, so only the floor touches the table: a wall resting on
+    # its 16 lower edges would add 64 contacts to every step for nothing.
+    z0 = cup.floor * 0.6
     taper = math.atan2(cup.radius_top - cup.radius_bottom, cup.height)
-    slant = cup.height / math.cos(taper)
-    r_mid = (cup.radius_top + cup.radius_bottom) / 2 - cup.wall / 2
+    slant = (cup.height - z0) / math.cos(taper)
+    r_mid = cup.radius_bottom + (cup.radius_top - cup.radius_bottom) * ((cup.height + z0) / 2) / cup.height - cup.wall / 2
     half_width = r_mid * math.tan(math.pi / cup.segments) * 1.08  # slight overlap: no gaps
     wall_volume = cup.segments * cup.wall * 2 * half_width * slant
     floor_volume = math.pi * cup.radius_bottom ** 2 * cup.floor
@@ -187,7 +190,7 @@ def _add_cup(spec: mujoco.MjSpec, name: str, xy: tuple[float, float], z: float,
         body.add_geom(
             name=f"{name}_wall{i}", type=mujoco.mjtGeom.mjGEOM_BOX,
             size=[cup.wall / 2, half_width, slant / 2],
-            pos=[r_mid * math.cos(phi), r_mid * math.sin(phi), cup.height / 2],
+            pos=[r_mid * math.cos(phi), r_mid * math.sin(phi), (cup.height + z0) / 2],
             quat=_quat_mul(q_yaw, q_lean), **common)
 
 
@@ -278,6 +281,7 @@ def build_spec(cfg: SceneConfig = SceneConfig()) -> mujoco.MjSpec:
     opt.timestep = cfg.timestep
     opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    opt.impratio = 10.0  # stiffer friction than normal contact: grasped cups do not creep out
     spec.compiler.fusestatic = True
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
