@@ -208,8 +208,11 @@ class MujocoBackend(RobotBackend):
             raise ValueError(f"IK is available for the sites {list(self._ik)}, not {site!r}")
         # Warm start from the previous solution for this site: at 200 Hz consecutive targets are
         # close, so a few iterations suffice, and the solution does not jump between IK branches.
-        q0 = self._last_ik.get(site, self.data.qpos[self._qadr[: len(ARM_JOINTS)]])
-        result = self._ik[site].solve(pos, quat, q0)
+        ik = self._ik[site]
+        if site in self._last_ik:
+            result = ik.solve(pos, quat, self._last_ik[site], ik.config.stream_iterations)
+        else:
+            result = ik.solve(pos, quat, self.data.qpos[self._qadr[: len(ARM_JOINTS)]])
         self._last_ik[site] = result.q
         return result
 

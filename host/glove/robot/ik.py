@@ -12,6 +12,7 @@ use it unchanged with the same model, because kinematics only needs the geometry
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -27,6 +28,7 @@ class IkConfig:
     damping: float = 0.02
     rotation_weight: float = 0.1
     max_iterations: int = 100
+    stream_iterations: int = 3    # per control tick when following a moving target (warm-started)
     position_tolerance: float = 2e-4
     rotation_tolerance: float = 5e-3
     max_step: float = 0.25        # rad per iteration, per joint
@@ -65,9 +67,25 @@ class ArmIK:
         self.data.qpos[self.qpos_adr] = q
         mujoco.mj_kinematics(self.model, self.data)
         mujoco.mj_comPos(self.model, self.data)
-        quat = np.zeros(4)
+        quat = np.empty(4)
         mujoco.mju_mat2Quat(quat, self.data.site_xmat[self.site_id])
         return self.data.site_xpos[self.site_id].copy(), quat
+
+    def _error(self, q: np.ndarray, target_pos: np.ndarray, target_quat: np.ndarray | None,
+               err: np.ndarray) -> tuple[float, float]:
+        """Fill err with the weighted task error at q; return (position, rotation) error norms."""
+        pos, quat = self.forward(q)
+        err[:3] = target_pos - pos
+        perr = math.sqrt(err[:3] @ err[:3])
+        if target_quat is None:
+            return perr, 0.0
+        e_local, e_rot = np.empty(3), np.empty(3)
+        # subQuat gives the rotation from the current to the target orientation in the site's
+        # frame; the Jacobian is in the world frame, so rotate it there.
+        mujoco.mju_subQuat(e_local, target_quat, quat)
+        mujoco.mju_rotVecQuat(e_rot, e_local, quat)
+        err[3:] = self.config.rotation_weight * e_rot
+        return perr, math.sqrt(e_rot @ e_rot)
 
     def solve(self, target_pos: np.ndarray, target_quat: np.ndarray | None = None,
               q0: np.ndarray | None = None, max_iterations: int | None = None) -> IkResult:
@@ -75,42 +93,54 @@ class ArmIK:
 
         With target_quat None only the position is solved. Returns the best iterate even when it
         did not converge (an unreachable target): check `converged` or the errors.
+
+        The damping adapts (Levenberg-Marquardt): a step that does not reduce the error is
+        rejected and retried with four times the damping, so the solver never walks away from the
+        best solution it has, and stops once no step helps (a joint limit or the reach boundary).
         """
         cfg = self.config
         target_pos = np.asarray(target_pos, float)
-        q = np.clip(self.rest if q0 is None else np.asarray(q0, float), self.lower, self.upper).copy()
+        target_quat = None if target_quat is None else np.asarray(target_quat, float)
+        q = np.clip(self.rest if q0 is None else np.asarray(q0, float), self.lower, self.upper)
         iterations = cfg.max_iterations if max_iterations is None else max_iterations
-        best = None
-        for it in range(iterations + 1):
-            pos, quat = self.forward(q)
-            e_pos = target_pos - pos
-            e_rot = np.zeros(3)
-            if target_quat is not None:
-                mujoco.mju_subQuat(e_rot, np.asarray(target_quat, float), quat)
-            perr, rerr = float(np.linalg.norm(e_pos)), float(np.linalg.norm(e_rot))
-            score = perr + cfg.rotation_weight * rerr
-            if best is not None and score > best[0] - cfg.stall:
-                if score < best[0]:
-                    best = (score, q.copy(), perr, rerr, it)
-                break  # no more progress: a limit or the reach boundary
-            best = (score, q.copy(), perr, rerr, it)
+        rows = 3 if target_quat is None else 6
+        w = cfg.rotation_weight
+        jac, err, trial_err = np.empty((rows, len(q))), np.empty(rows), np.empty(rows)
+        perr, rerr = self._error(q, target_pos, target_quat, err)
+        score = perr + w * rerr
+        lam = cfg.damping
+        need_jacobian = True
+        for it in range(iterations):
             if perr < cfg.position_tolerance and rerr < cfg.rotation_tolerance:
                 return IkResult(q, perr, rerr, it, True)
-            if it == iterations:
-                break
-            mujoco.mj_jacSite(self.model, self.data, self._jacp, self._jacr, self.site_id)
-            if target_quat is None:
-                jac, err = self._jacp[:, self.dof_adr], e_pos
+            if need_jacobian:  # the model's state is at q here
+                mujoco.mj_jacSite(self.model, self.data, self._jacp, self._jacr, self.site_id)
+                jac[:3] = self._jacp[:, self.dof_adr]
+                if rows == 6:
+                    jac[3:] = w * self._jacr[:, self.dof_adr]
+            jjt = jac @ jac.T
+            jjt.flat[:: rows + 1] += lam ** 2
+            pinv = jac.T @ np.linalg.inv(jjt)          # damped pseudo-inverse, 7 x (3 or 6)
+            # Task step plus a null-space pull towards the rest posture (no first-order task effect).
+            pull = cfg.nullspace_gain * (self.rest - q)
+            dq = pinv @ (err - jac @ pull) + pull
+            np.clip(dq, -cfg.max_step, cfg.max_step, out=dq)
+            trial = np.minimum(np.maximum(q + dq, self.lower), self.upper)
+            t_perr, t_rerr = self._error(trial, target_pos, target_quat, trial_err)
+            t_score = t_perr + w * t_rerr
+            if t_score < score:
+                improvement = score - t_score
+                q, perr, rerr, score = trial, t_perr, t_rerr, t_score
+                err, trial_err = trial_err, err
+                lam = max(cfg.damping, lam / 2)
+                need_jacobian = True
+                if improvement < cfg.stall:
+                    break
             else:
-                w = cfg.rotation_weight
-                jac = np.vstack([self._jacp[:, self.dof_adr], w * self._jacr[:, self.dof_adr]])
-                err = np.concatenate([e_pos, w * e_rot])
-            jjt = jac @ jac.T + cfg.damping ** 2 * np.eye(jac.shape[0])
-            dq = jac.T @ np.linalg.solve(jjt, err)
-            # Null-space pull towards the rest posture (does not disturb the task to first order).
-            pinv = jac.T @ np.linalg.inv(jjt)
-            dq += (np.eye(len(q)) - pinv @ jac) @ (cfg.nullspace_gain * (self.rest - q))
-            dq = np.clip(dq, -cfg.max_step, cfg.max_step)
-            q = np.clip(q + dq, self.lower, self.upper)
-        _, q, perr, rerr, it = best
-        return IkResult(q, perr, rerr, it, False)
+                lam *= 4
+                if lam > 10.0:
+                    break
+                self.forward(q)  # back to the accepted state; its Jacobian is still valid
+                need_jacobian = False
+        converged = perr < cfg.position_tolerance and rerr < cfg.rotation_tolerance
+        return IkResult(q, perr, rerr, iterations, converged)

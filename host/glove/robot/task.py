@@ -213,13 +213,13 @@ class ScriptedStacker:
 
     def run(self, upper: str = "cup_a", lower: str = "cup_b",
             criteria: StackingCriteria = StackingCriteria()) -> StackResult:
-        """Grasp `upper`, stack it into `lower`, then watch the success check for up to 2 hold times."""
+        """Grasp `upper`, stack it into `lower`, then watch the success check (up to hold time + 2 s)."""
         t0 = self.robot.time
         lifted, height = self.grasp(upper)
         check = StackingCheck(self.cup, upper, lower, criteria)
         if lifted:
             self.place(upper, lower)
-            for _ in range(int(round(2 * criteria.hold_time / self.robot.control_period))):
+            for _ in range(int(round((criteria.hold_time + 2.0) / self.robot.control_period))):
                 self.tick()
                 if check.update(self.robot):
                     break
