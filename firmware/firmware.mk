@@ -106,6 +106,15 @@ firmware: $(firmware_OUT)/firmware.elf $(firmware_OUT)/firmware.hex
 firmware-stall: $(firmware-stall_OUT)/firmware.elf $(firmware-stall_OUT)/firmware.hex
 	$(call fw_report,$<,build/firmware-stall/firmware.elf (test-only stall variant))
 
-# Native tests: CMake reads the same platformio.ini (env native) through platformio_env.py.
+# Native tests: CMake reads the same platformio.ini (env native) through platformio_env.py; each
+# test_* folder is a suite, ctest runs every test case and prints the count.
+FW_NATIVE := $(BUILD)/native
 native-test:
-	@echo "native-test: suites land in the next commit"
+	@mkdir -p $(FW_NATIVE)
+	@test -f $(FW_NATIVE)/CMakeCache.txt || cmake -S $(FW_DIR) -B $(FW_NATIVE) -DCMAKE_BUILD_TYPE=Debug > $(FW_NATIVE)/configure.log 2>&1 || { cat $(FW_NATIVE)/configure.log; exit 1; }
+	@set -o pipefail; cmake --build $(FW_NATIVE) -j2 -- --no-print-directory 2>&1 | \
+	  { grep -vE '^\[ *[0-9]+%\] (Building|Built|Linking)|^Scanning|^Consolidate' || true; }
+	@cd $(FW_NATIVE) && ctest -j2 --output-on-failure > ctest.log 2>&1; rc=$$?; \
+	  if [ $$rc -ne 0 ]; then grep -vE "^ *[0-9]+/[0-9]+ Test .*Passed|^ *Start " ctest.log; else grep "tests passed" ctest.log; fi; \
+	  echo "native-test: $$(ls -d $(FW_DIR)/test/test_*/ | wc -l) suites, $$(grep -cE '^ *[0-9]+/[0-9]+ Test +#' ctest.log) test cases (GoogleTest via ctest)"; \
+	  exit $$rc

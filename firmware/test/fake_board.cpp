@@ -1,0 +1,232 @@
+// Fake board and Device harness (see fake_board.h).
+#include "fake_board.h"
+
+#include <algorithm>
+
+#include "app.h"
+#include "sampler.h"
+
+namespace fake {
+
+namespace {
+Board *the_board = nullptr;
+constexpr uint64_t kTicksPerUs = 2;
+constexpr uint64_t kByteTicks = 170;  // 10 bits at 117647 baud = 85 us
+constexpr uint64_t kPollTicks = 500;  // the main loop comes round every 250 us (it wakes on every IRQ)
+}  // namespace
+
+Board &board() {
+  if (!the_board) reset_board();
+  return *the_board;
+}
+
+void reset_board() {
+  delete the_board;
+  the_board = new Board();
+  ring_init(&the_board->tx, the_board->tx_buf, CONFIG_TX_RING_SIZE);
+}
+
+Device::Device() {
+  adc = [](uint16_t seq, uint8_t c) { return static_cast<uint16_t>(100 * c + seq % 100); };
+}
+
+void Device::boot(uint8_t reset_causes) {
+  reset_board();
+  raw_.clear();
+  pending_.clear();
+  lines_.clear();
+  frames_.clear();
+  next_poll_ = kPollTicks;
+  next_byte_ = 0;
+  wire_in_.clear();
+  next_rx_ = 0;
+  app_init(reset_causes, millis());
+}
+
+void Device::receive(uint8_t byte) {  // the USART RX ISR
+  Board &b = board();
+  if (b.rx_lost != 0 || b.rx.size() >= b.rx_capacity) {
+    if (b.rx_lost != UINT16_MAX) b.rx_lost++;
+  } else {
+    b.rx.push_back(byte);
+  }
+}
+
+void Device::send(const std::string &bytes) {
+  if (wire_in_.empty()) next_rx_ = std::max(next_rx_, board().now + kByteTicks);
+  for (char c : bytes) wire_in_.push_back(static_cast<uint8_t>(c));
+}
+
+void Device::send_burst(const std::string &bytes) {
+  for (char c : bytes) receive(static_cast<uint8_t>(c));
+}
+
+void Device::advance_us(uint64_t us) {
+  Board &b = board();
+  uint64_t end = b.now + us * kTicksPerUs;
+  b.scan_ticks = scan_us * kTicksPerUs;
+  while (b.now < end) {
+    uint64_t next = std::min(end, next_poll_);
+    if (b.timer_running) next = std::min(next, b.next_instant);
+    if (b.scan_running) next = std::min(next, b.scan_done_at);
+    bool draining = host_reading && ring_used(&b.tx) != 0;
+    if (draining) next = std::min(next, std::max(next_byte_, b.now));
+    if (!wire_in_.empty()) next = std::min(next, next_rx_);
+    b.now = next;
+    bool poll = false;
+    if (b.scan_running && b.now >= b.scan_done_at) {  // ADC ISR: scan finished
+      b.scan_running = false;
+      uint16_t r[PROTOCOL_CHANNELS];
+      for (uint8_t c = 0; c < PROTOCOL_CHANNELS; c++) r[c] = adc(b.scan_seq, c);
+      sampler_on_scan_done(r);
+      poll = true;
+    }
+    if (b.timer_running && b.now >= b.next_instant) {  // Timer1 ISR: a sampling instant
+      b.last_instant = b.next_instant;
+      b.next_instant += b.timer_period;
+      b.ticks_fired++;
+      sampler_on_tick();
+      poll = true;
+    }
+    if (draining && b.now >= next_byte_) {  // UDRE ISR: one byte onto the wire
+      int16_t byte = ring_get(&b.tx);
+      if (byte >= 0) {
+        raw_.push_back(static_cast<uint8_t>(byte));
+        pending_.push_back(static_cast<uint8_t>(byte));
+      }
+      next_byte_ = b.now + kByteTicks;
+    }
+    if (!wire_in_.empty() && b.now >= next_rx_) {  // USART RX ISR: one byte from the host
+      receive(wire_in_.front());
+      wire_in_.pop_front();
+      next_rx_ = b.now + kByteTicks;
+    }
+    if (b.now >= next_poll_) {
+      poll = true;
+      next_poll_ = b.now + kPollTicks;
+    }
+    if (poll) app_poll(millis());
+    if (!host_reading || ring_used(&b.tx) == 0) next_byte_ = std::max(next_byte_, b.now);
+  }
+  split();
+}
+
+void Device::run_to_ms(uint64_t ms) {
+  uint64_t target = ms * 1000 * kTicksPerUs;
+  if (target > board().now) advance_us((target - board().now) / kTicksPerUs);
+}
+
+void Device::split() {
+  size_t i = 0;
+  for (;;) {
+    if (i >= pending_.size()) break;
+    if (pending_[i] == PROTOCOL_FRAME_SYNC) {
+      if (pending_.size() - i < PROTOCOL_FRAME_LENGTH) break;
+      Frame f;
+      f.bytes.assign(pending_.begin() + i, pending_.begin() + i + PROTOCOL_FRAME_LENGTH);
+      const uint8_t *p = f.bytes.data();
+      f.seq = static_cast<uint16_t>(p[1] | p[2] << 8);
+      f.t_us = static_cast<uint32_t>(p[3]) | static_cast<uint32_t>(p[4]) << 8 |
+               static_cast<uint32_t>(p[5]) << 16 | static_cast<uint32_t>(p[6]) << 24;
+      for (int c = 0; c < PROTOCOL_CHANNELS; c++) f.readings.push_back(static_cast<uint16_t>(p[7 + 2 * c] | p[8 + 2 * c] << 8));
+      frames_.push_back(f);
+      i += PROTOCOL_FRAME_LENGTH;
+      continue;
+    }
+    auto nl = std::find(pending_.begin() + i, pending_.end(), '\n');
+    if (nl == pending_.end()) break;
+    lines_.emplace_back(pending_.begin() + i, nl);
+    i = static_cast<size_t>(nl - pending_.begin()) + 1;
+  }
+  pending_.erase(pending_.begin(), pending_.begin() + i);
+}
+
+std::vector<std::string> Device::take_lines() {
+  std::vector<std::string> out;
+  out.swap(lines_);
+  return out;
+}
+
+std::vector<Frame> Device::take_frames() {
+  std::vector<Frame> out;
+  out.swap(frames_);
+  return out;
+}
+
+std::vector<std::string> Device::command(const std::string &line) {
+  take_lines();
+  send(line);
+  advance_us(85 * line.size() + 25000);  // the longest reply takes ~13 ms on the wire
+  return take_lines();
+}
+
+std::vector<int> Device::pwm() const {
+  return std::vector<int>(board().pwm, board().pwm + PROTOCOL_MOTORS);
+}
+
+}  // namespace fake
+
+// ---- board.h on the fake board -----------------------------------------------------------------
+using fake::board;
+
+uint32_t board_millis(void) { return static_cast<uint32_t>(board().now / 2000); }
+
+uint8_t board_irq_save(void) {
+  board().irq_depth++;
+  return 1;
+}
+
+void board_irq_restore(uint8_t) { board().irq_depth--; }
+
+void board_pwm_write(uint8_t motor, uint8_t duty) {
+  if (motor >= PROTOCOL_MOTORS) return;
+  board().pwm[motor] = duty;
+  if (board().pwm_observer) board().pwm_observer->write(motor, duty);
+}
+
+bool board_uart_write(const uint8_t *data, uint8_t len) { return ring_write(&board().tx, data, len); }
+
+int16_t board_uart_read(void) {
+  fake::Board &b = board();
+  if (b.rx.empty()) return -1;
+  uint8_t byte = b.rx.front();
+  b.rx.pop_front();
+  return byte;
+}
+
+bool board_uart_rx_pending(void) { return !board().rx.empty(); }
+
+bool board_uart_rx_overflow(uint16_t *lost) {
+  fake::Board &b = board();
+  if (b.rx_lost == 0 || !b.rx.empty()) return false;
+  *lost = b.rx_lost;
+  b.rx_lost = 0;
+  return true;
+}
+
+void board_timer_start(uint32_t ticks) {
+  fake::Board &b = board();
+  b.timer_running = true;
+  b.timer_period = ticks;
+  b.timer_starts++;
+  b.last_instant = b.now;
+  b.next_instant = b.now + ticks;
+  b.ticks_fired++;
+  sampler_on_tick();
+}
+
+uint32_t board_timer_restart(uint32_t ticks) {
+  fake::Board &b = board();
+  uint32_t elapsed = static_cast<uint32_t>(b.now - b.last_instant);
+  b.timer_period = ticks;
+  b.next_instant = b.now + ticks;
+  return elapsed;
+}
+
+void board_adc_start_scan(void) {
+  fake::Board &b = board();
+  b.scans_started++;
+  b.scan_running = true;
+  b.scan_done_at = b.now + b.scan_ticks;
+  b.scan_seq = static_cast<uint16_t>(b.ticks_fired - 1);
+}

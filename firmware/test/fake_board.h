@@ -1,0 +1,129 @@
+// The fake board the native tests link instead of board_avr.cpp, and a Device harness that runs the
+// whole firmware (app_init/app_poll and the ISR entry points) against it with a fake clock.
+//
+// Time is simulated in Timer1 ticks (0.5 us) and only moves when a test advances it; nothing
+// sleeps. The harness plays the hardware's part: sampling instants every period (calling
+// sampler_on_tick() as the Timer1 ISR would), scans that finish scan_us later (sampler_on_scan_done()
+// as the ADC ISR would), the UART sending one byte every 85 us (10 bits at 117647 baud) while the host
+// reads, and the main loop polling every 250 us.
+#ifndef FAKE_BOARD_H
+#define FAKE_BOARD_H
+
+#include <gmock/gmock.h>
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "board.h"
+#include "config.h"
+#include "protocol.h"
+#include "ring.h"
+
+namespace fake {
+
+// Optional observer of PWM writes (GoogleMock), e.g. to check the order of writes at boot.
+class PwmObserver {
+ public:
+  virtual ~PwmObserver() = default;
+  virtual void write(uint8_t motor, uint8_t duty) = 0;
+};
+
+class MockPwm : public PwmObserver {
+ public:
+  MOCK_METHOD(void, write, (uint8_t motor, uint8_t duty), (override));
+};
+
+struct Board {
+  uint64_t now = 0;  // fake clock, Timer1 ticks of 0.5 us since boot
+  uint8_t pwm[PROTOCOL_MOTORS] = {};
+  PwmObserver *pwm_observer = nullptr;
+
+  volatile uint8_t tx_buf[CONFIG_TX_RING_SIZE] = {};
+  ring tx{};
+  std::deque<uint8_t> rx;
+  size_t rx_capacity = CONFIG_RX_RING_SIZE - 1;
+  uint16_t rx_lost = 0;
+
+  bool timer_running = false;
+  uint32_t timer_period = 0;
+  uint64_t last_instant = 0;
+  uint64_t next_instant = 0;
+  uint32_t timer_starts = 0;
+
+  bool scan_running = false;
+  uint64_t scan_done_at = 0;
+  uint32_t scan_ticks = 2080;  // how long a scan takes
+  uint32_t scans_started = 0;
+  uint32_t ticks_fired = 0;    // sampling instants so far
+  uint16_t scan_seq = 0;       // seq of the instant whose scan runs
+
+  int irq_depth = 0;  // board_irq_save() nesting, to check every save is restored
+};
+
+// The one fake board (the firmware's modules are singletons, like the hardware).
+Board &board();
+// Power the fake board off and on: fresh state, empty rings, clock at 0.
+void reset_board();
+
+// A decoded sample frame from the device's output.
+struct Frame {
+  uint16_t seq;
+  uint32_t t_us;
+  std::vector<uint16_t> readings;
+  std::vector<uint8_t> bytes;
+};
+
+// The whole firmware on the fake board.
+class Device {
+ public:
+  // What the ADC reads for the frame of sequence number seq (default: 100*c + seq % 100).
+  std::function<uint16_t(uint16_t seq, uint8_t channel)> adc;
+  uint32_t scan_us = 1040;  // 5 channels x 2 conversions x 104 us
+  bool host_reading = true;
+
+  Device();
+  // Reset and boot with these reset causes (PROTOCOL_RESET_* bits).
+  void boot(uint8_t reset_causes = PROTOCOL_RESET_EXTERNAL);
+  // Bytes the host sends: they arrive on the UART one every 85 us (10 bits at 117647 baud), as on
+  // the wire.
+  void send(const std::string &bytes);
+  // Bytes arriving all at once (as if the main loop had not run meanwhile): a full RX ring loses
+  // them, like the hardware.
+  void send_burst(const std::string &bytes);
+  // Run the simulation for us microseconds / ms milliseconds.
+  void advance_us(uint64_t us);
+  void advance_ms(uint64_t ms) { advance_us(ms * 1000); }
+  // Run until the fake clock reaches this many ms since boot.
+  void run_to_ms(uint64_t ms);
+  uint32_t millis() const { return static_cast<uint32_t>(board().now / 2000); }
+
+  // Output received by the host since the last take_*() (text lines without '\n').
+  std::vector<std::string> take_lines();
+  std::vector<Frame> take_frames();
+  // Everything the host received so far, raw.
+  const std::vector<uint8_t> &raw() const { return raw_; }
+  // Send a command line and run until it has arrived, plus 25 ms for the reply to come back; return the text lines that came back.
+  std::vector<std::string> command(const std::string &line);
+
+  // Current duties on the five pins.
+  std::vector<int> pwm() const;
+
+ private:
+  std::vector<uint8_t> raw_;
+  std::vector<uint8_t> pending_;  // received, not yet split into lines/frames
+  std::vector<std::string> lines_;
+  std::vector<Frame> frames_;
+  uint64_t next_poll_ = 0;
+  uint64_t next_byte_ = 0;
+  std::deque<uint8_t> wire_in_;  // host -> device bytes not yet arrived
+  uint64_t next_rx_ = 0;
+  void receive(uint8_t byte);
+  void split();
+};
+
+}  // namespace fake
+
+#endif  // FAKE_BOARD_H

@@ -1,0 +1,137 @@
+// Protocol encoding: CRC and frame bytes against docs/protocol/vectors.json, and the text lines.
+#include <gmock/gmock.h>
+
+#include <string>
+
+#include "config.h"
+#include "protocol.h"
+#include "vectors.h"
+
+using ::testing::ElementsAreArray;
+using ::testing::StartsWith;
+
+namespace {
+
+std::string line(char *buf, uint8_t len) { return std::string(buf, len); }
+
+TEST(ProtocolCrc, MatchesEveryVector) {
+  const json::Value &cases = vectors::all()["crc"];
+  ASSERT_GE(cases.size(), 5u);
+  for (const json::Value &c : cases.array) {
+    std::vector<uint8_t> data = vectors::hex(c["data"].as_string());
+    EXPECT_EQ(protocol_crc16(data.data(), static_cast<uint8_t>(data.size())), c["crc"].as_int())
+        << "data " << c["data"].as_string();
+  }
+}
+
+TEST(ProtocolCrc, CheckValueFromConstants) {
+  const uint8_t digits[] = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
+  EXPECT_EQ(protocol_crc16(digits, sizeof digits), PROTOCOL_CRC_CHECK);
+}
+
+class FrameVector : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(FrameVector, EncodesToTheExactBytes) {
+  const json::Value &v = vectors::find("frames", GetParam());
+  std::vector<int64_t> r = v["readings"].as_ints();
+  uint16_t readings[PROTOCOL_CHANNELS];
+  for (int c = 0; c < PROTOCOL_CHANNELS; c++) readings[c] = static_cast<uint16_t>(r[c]);
+  uint8_t out[PROTOCOL_FRAME_LENGTH];
+  protocol_encode_frame(out, static_cast<uint16_t>(v["seq"].as_int()), static_cast<uint32_t>(v["t_us"].as_int()), readings);
+  EXPECT_THAT(std::vector<uint8_t>(out, out + sizeof out), ElementsAreArray(vectors::hex(v["bytes"].as_string())));
+}
+
+INSTANTIATE_TEST_SUITE_P(Vectors, FrameVector, ::testing::ValuesIn(vectors::names("frames")),
+                         [](const ::testing::TestParamInfo<std::string> &i) {
+                           std::string n;
+                           for (char c : i.param) n += isalnum(static_cast<unsigned char>(c)) ? c : '_';
+                           return n;
+                         });
+
+TEST(ProtocolBoot, NamesEachResetCause) {
+  char buf[CONFIG_REPLY_MAX];
+  struct {
+    uint8_t bits;
+    const char *text;
+  } cases[] = {
+      {PROTOCOL_RESET_POWERON, "POWERON"},   {PROTOCOL_RESET_EXTERNAL, "EXTERNAL"},
+      {PROTOCOL_RESET_BROWNOUT, "BROWNOUT"}, {PROTOCOL_RESET_WATCHDOG, "WATCHDOG"},
+      {PROTOCOL_RESET_JTAG, "JTAG"},         {0, "UNKNOWN"},
+      {PROTOCOL_RESET_POWERON | PROTOCOL_RESET_EXTERNAL, "POWERON+EXTERNAL"},
+      {PROTOCOL_RESET_BROWNOUT | PROTOCOL_RESET_WATCHDOG | PROTOCOL_RESET_JTAG, "BROWNOUT+WATCHDOG+JTAG"},
+  };
+  for (const auto &c : cases) {
+    uint8_t n = protocol_format_boot(buf, sizeof buf, c.bits);
+    EXPECT_EQ(line(buf, n), std::string("BOOT glove fw=1.0.0 proto=1 reset=") + c.text + "\n");
+  }
+}
+
+TEST(ProtocolBoot, MatchesTheBannerInTheStreamVectors) {
+  char buf[CONFIG_REPLY_MAX];
+  uint8_t n = protocol_format_boot(buf, sizeof buf, PROTOCOL_RESET_EXTERNAL);
+  const json::Value &s = vectors::find("streams", "banner then frames");
+  EXPECT_EQ(line(buf, n), s["lines"][0].as_string() + "\n");
+}
+
+TEST(ProtocolInfo, FormatsEveryField) {
+  char buf[CONFIG_REPLY_MAX];
+  protocol_info info = {300, 6667, 10000, 254, 0};
+  uint8_t n = protocol_format_info(buf, sizeof buf, &info);
+  EXPECT_EQ(line(buf, n),
+            "INFO fw=1.0.0 proto=1 channels=5 motors=5 rate=300 max_rate=545 period_us=3333.5 "
+            "timeout_ms=10000 deadband=254 streaming=0 baud=115200 frame_len=19\n");
+}
+
+TEST(ProtocolInfo, LongestLineFitsTheReplyBuffer) {
+  char buf[CONFIG_REPLY_MAX];
+  protocol_info info = {1, 2000000, 10000, 254, 1};
+  uint8_t n = protocol_format_info(buf, sizeof buf, &info);
+  EXPECT_LT(n, sizeof buf);  // not truncated
+  EXPECT_EQ(buf[n - 1], '\n');
+  EXPECT_THAT(line(buf, n), ::testing::HasSubstr("period_us=1000000.0 "));
+}
+
+TEST(ProtocolStatus, FormatsFullCounters) {
+  char buf[CONFIG_REPLY_MAX];
+  protocol_status st = {4294967295u, 1, 22, 333, 4444};
+  uint8_t n = protocol_format_status(buf, sizeof buf, &st);
+  EXPECT_EQ(line(buf, n), "STATUS frames=4294967295 overruns=1 tx_dropped=22 rx_rejected=333 safety_trips=4444\n");
+}
+
+TEST(ProtocolReplies, OkAndEveryError) {
+  char buf[32];
+  EXPECT_EQ(line(buf, protocol_format_ok(buf, sizeof buf, 'M')), "OK M\n");
+  EXPECT_EQ(line(buf, protocol_format_err(buf, sizeof buf, PROTOCOL_ERR_UNKNOWN)), "ERR 1 UNKNOWN\n");
+  EXPECT_EQ(line(buf, protocol_format_err(buf, sizeof buf, PROTOCOL_ERR_SYNTAX)), "ERR 2 SYNTAX\n");
+  EXPECT_EQ(line(buf, protocol_format_err(buf, sizeof buf, PROTOCOL_ERR_RANGE)), "ERR 3 RANGE\n");
+  EXPECT_EQ(line(buf, protocol_format_err(buf, sizeof buf, PROTOCOL_ERR_TOOLONG)), "ERR 4 TOOLONG\n");
+  EXPECT_EQ(line(buf, protocol_format_err(buf, sizeof buf, PROTOCOL_ERR_BADBYTE)), "ERR 5 BADBYTE\n");
+}
+
+TEST(ProtocolReplies, ATooSmallBufferTruncatesButStillEndsTheLine) {
+  char buf[8];
+  uint8_t n = protocol_format_err(buf, sizeof buf, PROTOCOL_ERR_TOOLONG);
+  EXPECT_EQ(n, sizeof buf);
+  EXPECT_EQ(line(buf, n), "ERR 4 T\n");
+}
+
+TEST(ProtocolText, LinesArePrintableAndNeverHoldTheSyncByte) {
+  char buf[CONFIG_REPLY_MAX];
+  protocol_info info = {545, 3670, 250, 0, 1};
+  protocol_status st = {0xA5A5A5A5u, 165, 0xA5, 42405, 0};
+  std::vector<std::string> lines = {
+      line(buf, protocol_format_info(buf, sizeof buf, &info)),
+      line(buf, protocol_format_status(buf, sizeof buf, &st)),
+      line(buf, protocol_format_boot(buf, sizeof buf, 0x1F)),
+  };
+  for (const std::string &l : lines) {
+    ASSERT_EQ(l.back(), '\n');
+    for (size_t i = 0; i + 1 < l.size(); i++) {
+      unsigned char c = static_cast<unsigned char>(l[i]);
+      EXPECT_TRUE(c >= 0x20 && c <= 0x7E) << "byte " << int(c) << " in " << l;
+    }
+    EXPECT_EQ(l.find(static_cast<char>(PROTOCOL_FRAME_SYNC)), std::string::npos);
+  }
+}
+
+}  // namespace
