@@ -1,0 +1,111 @@
+"""ctypes bindings to the C harness, build/emulator/libglovesim.so (emulator/sim/glovesim.h).
+
+Kept apart from the public classes so that the C signatures are declared once, next to the
+structures that mirror the header.
+"""
+from __future__ import annotations
+
+import ctypes
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .errors import EmulatorError
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+DEFAULT_LIBRARY = REPO_ROOT / "build" / "emulator" / "libglovesim.so"
+DEFAULT_ELF = REPO_ROOT / "build" / "firmware" / "firmware.elf"
+
+#: gs_event_t, 16 bytes: one timed event of the trace.
+EVENT_DTYPE = np.dtype(
+    {"names": ["cycle", "index", "kind", "ch", "value"],
+     "formats": ["<u8", "<u4", "u1", "u1", "<u2"],
+     "offsets": [0, 8, 12, 13, 14], "itemsize": 16}
+)
+
+
+class Counters(ctypes.Structure):
+    """gs_counters_t."""
+
+    _fields_ = [
+        ("cycle", ctypes.c_uint64),
+        ("tx_bytes", ctypes.c_uint64),
+        ("rx_bytes", ctypes.c_uint64),
+        ("adc_conversions", ctypes.c_uint64),
+        ("resets", ctypes.c_uint64),
+        ("watchdog_resets", ctypes.c_uint64),
+        ("host_opens", ctypes.c_uint64),
+        ("dropped_closed", ctypes.c_uint64),
+        ("dropped_window", ctypes.c_uint64),
+        ("dropped_overflow", ctypes.c_uint64),
+        ("faults_flipped", ctypes.c_uint64),
+        ("faults_dropped", ctypes.c_uint64),
+        ("faults_inserted", ctypes.c_uint64),
+        ("delivered", ctypes.c_uint64),
+        ("sleep_cycles", ctypes.c_uint64),
+        ("cycles_per_byte", ctypes.c_uint32),
+        ("crashed", ctypes.c_uint32),
+    ]
+
+
+_P = ctypes.c_void_p
+_SIGNATURES = {
+    "gs_create": (_P, [ctypes.c_char_p, ctypes.c_uint32, ctypes.c_char_p, ctypes.c_size_t]),
+    "gs_destroy": (None, [_P]),
+    "gs_port": (ctypes.c_char_p, [_P]),
+    "gs_listen_tcp": (ctypes.c_int, [_P, ctypes.c_int]),
+    "gs_run": (ctypes.c_int, [_P, ctypes.c_uint64]),
+    "gs_stop": (None, [_P]),
+    "gs_clear_stop": (None, [_P]),
+    "gs_pace": (None, [_P, ctypes.c_double]),
+    "gs_cycle": (ctypes.c_uint64, [_P]),
+    "gs_frequency": (ctypes.c_uint32, [_P]),
+    "gs_reset": (None, [_P, ctypes.c_uint8]),
+    "gs_simulate_motor_timers": (None, [_P, ctypes.c_int]),
+    "gs_set_reset_on_open": (None, [_P, ctypes.c_int, ctypes.c_uint32]),
+    "gs_link_config": (None, [_P, ctypes.c_int, ctypes.c_uint32, ctypes.c_uint32]),
+    "gs_signal_clear": (None, [_P, ctypes.c_int, ctypes.c_uint64]),
+    "gs_signal_add": (ctypes.c_int, [_P, ctypes.c_int, ctypes.c_int,
+                                     ctypes.POINTER(ctypes.c_double), ctypes.c_int,
+                                     ctypes.POINTER(ctypes.c_double),
+                                     ctypes.POINTER(ctypes.c_double), ctypes.c_int]),
+    "gs_signal_eval": (ctypes.c_double, [_P, ctypes.c_int, ctypes.c_uint64]),
+    "gs_pwm": (None, [_P, ctypes.POINTER(ctypes.c_uint8)]),
+    "gs_counters": (None, [_P, ctypes.POINTER(Counters)]),
+    "gs_read_ram": (ctypes.c_int, [_P, ctypes.c_uint32, ctypes.POINTER(ctypes.c_uint8),
+                                   ctypes.c_uint32]),
+    "gs_trace_mask": (None, [_P, ctypes.c_uint32]),
+    "gs_trace_count": (ctypes.c_size_t, [_P]),
+    "gs_trace_take": (ctypes.c_size_t, [_P, _P, ctypes.c_size_t]),
+    "gs_fault_at": (ctypes.c_int, [_P, ctypes.c_int, ctypes.c_uint64, ctypes.c_uint32,
+                                   ctypes.c_uint8, ctypes.c_char_p, ctypes.c_uint32]),
+    "gs_fault_window": (ctypes.c_int, [_P, ctypes.c_uint64, ctypes.c_uint64]),
+    "gs_fault_random": (None, [_P, ctypes.c_double, ctypes.c_double, ctypes.c_double,
+                               ctypes.c_uint64]),
+    "gs_fault_clear": (None, [_P]),
+}
+
+_library: ctypes.CDLL | None = None
+
+
+def library() -> ctypes.CDLL:
+    """The harness library, loaded once. GLOVESIM_LIB overrides the path (for out-of-tree builds)."""
+    global _library
+    if _library is None:
+        path = Path(os.environ.get("GLOVESIM_LIB", DEFAULT_LIBRARY))
+        if not path.exists():
+            raise EmulatorError(f"the emulator harness {path} is not built: run `make emulator`")
+        lib = ctypes.CDLL(str(path))
+        for name, (restype, argtypes) in _SIGNATURES.items():
+            fn = getattr(lib, name)
+            fn.restype = restype
+            fn.argtypes = argtypes
+        _library = lib
+    return _library
+
+
+def doubles(values) -> tuple[ctypes.Array, int]:
+    arr = np.ascontiguousarray(values, dtype=np.float64).ravel()
+    buf = (ctypes.c_double * max(1, arr.size))(*arr.tolist())
+    return buf, int(arr.size)

@@ -1,0 +1,76 @@
+"""The harness's event trace: what happened at which simulated cycle.
+
+Measurements (frame rate, jitter, latencies, fault accounting) are made on these events, so they
+are exact in simulated CPU cycles and do not depend on how fast the host machine is.
+
+Event kinds (enum gs_event_kind in emulator/sim/glovesim.h):
+
+| kind   | cycle                              | ch              | value         | index               |
+|--------|------------------------------------|-----------------|---------------|---------------------|
+| TX     | firmware wrote UDR0 (start bit)    |                 | the byte      | device byte number  |
+| RX     | host byte complete in the receiver |                 | the byte      | host byte number    |
+| ADC    | conversion started                 | channel         | millivolts    |                     |
+| PWM    | a motor's duty changed             | motor           | duty 0..255   |                     |
+| RESET  | MCU reset                          |                 | MCUSR         |                     |
+| TIMER1 | Timer1 COMPA interrupt entered     |                 |               |                     |
+| FAULT  | a link fault hit a device byte     | fault kind      | byte or count | device byte number  |
+| CRASH  | the core stopped                   |                 | core state    |                     |
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+
+import numpy as np
+
+
+class Event(IntEnum):
+    TX = 0
+    RX = 1
+    ADC = 2
+    PWM = 3
+    RESET = 4
+    TIMER1 = 5
+    FAULT = 6
+    CRASH = 7
+
+
+class FaultKind(IntEnum):
+    FLIP = 0
+    DROP = 1
+    INSERT = 2
+    WINDOW = 3    # dropped: the host had stopped reading
+    OVERFLOW = 4  # dropped: the bridge buffer stayed full
+
+
+TX, RX, ADC, PWM, RESET, TIMER1, FAULT, CRASH = list(Event)
+ALL_EVENTS = tuple(Event)
+
+
+@dataclass
+class Trace:
+    """A batch of events (numpy structured array `events`) with the clock that times them."""
+
+    events: np.ndarray
+    frequency: int
+
+    def __len__(self) -> int:
+        return len(self.events)
+
+    def of(self, kind: Event, ch: int | None = None) -> np.ndarray:
+        """The events of one kind (and channel), in cycle order."""
+        e = self.events[self.events["kind"] == int(kind)]
+        if ch is not None:
+            e = e[e["ch"] == ch]
+        return e[np.argsort(e["cycle"], kind="stable")]
+
+    def seconds(self, cycles) -> np.ndarray:
+        return np.asarray(cycles, dtype=np.float64) / self.frequency
+
+    def tx_bytes(self) -> tuple[bytes, np.ndarray, np.ndarray]:
+        """The firmware's output as sent (before link faults): bytes, their indexes, start cycles."""
+        tx = self.of(TX)
+        return tx["value"].astype(np.uint8).tobytes(), tx["index"].astype(np.int64), tx["cycle"].astype(np.int64)
+
+    def __add__(self, other: "Trace") -> "Trace":
+        return Trace(np.concatenate([self.events, other.events]), self.frequency)

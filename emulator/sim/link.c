@@ -1,0 +1,322 @@
+/* link: see link.h. Pseudo-terminal and TCP host side of the emulated USB serial bridge. */
+#define _GNU_SOURCE
+#include "link.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/eventfd.h>
+#include <sys/socket.h>
+#include <termios.h>
+#include <time.h>
+#include <unistd.h>
+
+uint64_t link_wall_ns(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (uint64_t)ts.tv_sec * 1000000000ull + (uint64_t)ts.tv_nsec;
+}
+
+static int ring_init(link_ring_t *r, size_t cap)
+{
+	size_t c = 1;
+	while (c < cap)
+		c <<= 1;
+	r->buf = malloc(c);
+	r->cap = c;
+	atomic_store(&r->head, 0);
+	atomic_store(&r->tail, 0);
+	return r->buf ? 0 : -1;
+}
+
+static size_t ring_used(link_ring_t *r)
+{
+	return atomic_load_explicit(&r->head, memory_order_acquire) -
+	       atomic_load_explicit(&r->tail, memory_order_acquire);
+}
+
+size_t link_out_space(link_t *l)
+{
+	size_t used = ring_used(&l->out);
+	return used >= l->out_limit ? 0 : l->out_limit - used;
+}
+
+void link_out_put(link_t *l, uint8_t b)
+{
+	size_t h = atomic_load_explicit(&l->out.head, memory_order_relaxed);
+	l->out.buf[h & (l->out.cap - 1)] = b;
+	atomic_store_explicit(&l->out.head, h + 1, memory_order_release);
+}
+
+void link_kick(link_t *l)
+{
+	if (ring_used(&l->out) == 0)
+		return;
+	uint64_t one = 1;
+	ssize_t n = write(l->wake_fd, &one, sizeof one);
+	(void)n;
+}
+
+int link_in_get(link_t *l, uint8_t *b)
+{
+	size_t t = atomic_load_explicit(&l->in.tail, memory_order_relaxed);
+	if (t == atomic_load_explicit(&l->in.head, memory_order_acquire))
+		return 0;
+	*b = l->in.buf[t & (l->in.cap - 1)];
+	atomic_store_explicit(&l->in.tail, t + 1, memory_order_release);
+	return 1;
+}
+
+/* Host -> in ring. Returns -1 when the host side has gone (EOF or EIO). */
+static int pump_in(link_t *l, int fd)
+{
+	for (;;) {
+		size_t h = atomic_load_explicit(&l->in.head, memory_order_relaxed);
+		size_t used = h - atomic_load_explicit(&l->in.tail, memory_order_acquire);
+		size_t space = l->in.cap - used;
+		if (space == 0)
+			return 0; /* the host waits: its writes block, like a real port's full buffer */
+		size_t off = h & (l->in.cap - 1);
+		size_t len = l->in.cap - off;
+		if (len > space)
+			len = space;
+		ssize_t n = read(fd, l->in.buf + off, len);
+		if (n > 0) {
+			atomic_store_explicit(&l->in.head, h + (size_t)n, memory_order_release);
+			continue;
+		}
+		if (n == 0)
+			return -1;
+		if (errno == EAGAIN || errno == EINTR)
+			return 0;
+		return -1; /* EIO: the pty slave was closed */
+	}
+}
+
+/* out ring -> host. Returns -1 when the host side has gone. */
+static int pump_out(link_t *l, int fd)
+{
+	for (;;) {
+		size_t t = atomic_load_explicit(&l->out.tail, memory_order_relaxed);
+		size_t used = atomic_load_explicit(&l->out.head, memory_order_acquire) - t;
+		if (used == 0)
+			return 0;
+		size_t off = t & (l->out.cap - 1);
+		size_t len = l->out.cap - off;
+		if (len > used)
+			len = used;
+		ssize_t n = (fd == l->master_fd) ? write(fd, l->out.buf + off, len)
+		                                 : send(fd, l->out.buf + off, len, MSG_NOSIGNAL);
+		if (n > 0) {
+			atomic_store_explicit(&l->out.tail, t + (size_t)n, memory_order_release);
+			continue;
+		}
+		if (n < 0 && (errno == EAGAIN || errno == EINTR))
+			return 0;
+		return -1;
+	}
+}
+
+static void discard_out(link_t *l)
+{
+	atomic_store_explicit(&l->out.tail, atomic_load_explicit(&l->out.head, memory_order_acquire),
+	                      memory_order_release);
+}
+
+static void host_opened(link_t *l)
+{
+	atomic_store(&l->open_wall_ns, link_wall_ns());
+	atomic_store(&l->host_open, 1);
+	atomic_fetch_add(&l->open_events, 1);
+}
+
+static void *link_thread(void *arg)
+{
+	link_t *l = arg;
+	int pty_open = 0;
+	while (!atomic_load(&l->quit)) {
+		if (!pty_open) {
+			/* While no slave fd is open the master reports POLLHUP: poll it without waiting. */
+			struct pollfd p = {.fd = l->master_fd, .events = POLLIN};
+			if (poll(&p, 1, 0) >= 0 && !(p.revents & POLLHUP)) {
+				pty_open = 1;
+				if (l->client_fd < 0)
+					host_opened(l);
+			}
+		}
+		int host_fd = l->client_fd >= 0 ? l->client_fd : (pty_open ? l->master_fd : -1);
+		if (host_fd < 0) {
+			atomic_store(&l->host_open, 0);
+			discard_out(l);
+		}
+
+		struct pollfd fds[4];
+		int nfds = 0, i_pty = -1, i_wake, i_listen = -1, i_client = -1;
+		int out_waiting = ring_used(&l->out) > 0;
+		if (pty_open) {
+			i_pty = nfds;
+			fds[nfds++] = (struct pollfd){
+			    .fd = l->master_fd,
+			    .events = POLLIN | ((host_fd == l->master_fd && out_waiting) ? POLLOUT : 0)};
+		}
+		i_wake = nfds;
+		fds[nfds++] = (struct pollfd){.fd = l->wake_fd, .events = POLLIN};
+		if (l->listen_fd >= 0) {
+			i_listen = nfds;
+			fds[nfds++] = (struct pollfd){.fd = l->listen_fd, .events = POLLIN};
+		}
+		if (l->client_fd >= 0) {
+			i_client = nfds;
+			fds[nfds++] = (struct pollfd){.fd = l->client_fd,
+			                              .events = POLLIN | (out_waiting ? POLLOUT : 0)};
+		}
+		/* 1 ms while the pty is closed: that is how soon a host opening it is noticed. */
+		int n = poll(fds, (nfds_t)nfds, pty_open ? 20 : 1);
+		if (n < 0)
+			continue;
+		if (fds[i_wake].revents & POLLIN) {
+			uint64_t v;
+			ssize_t r = read(l->wake_fd, &v, sizeof v);
+			(void)r;
+		}
+		if (i_pty >= 0) {
+			short ev = fds[i_pty].revents;
+			int gone = (ev & (POLLHUP | POLLERR)) != 0;
+			if (!gone && (ev & POLLIN))
+				gone = pump_in(l, l->master_fd) < 0;
+			if (!gone && host_fd == l->master_fd)
+				gone = pump_out(l, l->master_fd) < 0;
+			else if (host_fd != l->master_fd) {
+				/* pty open but a TCP client is the host: nothing to send to the pty. */
+			}
+			if (gone) {
+				pty_open = 0;
+				if (l->client_fd < 0) {
+					atomic_store(&l->host_open, 0);
+					discard_out(l);
+				}
+			}
+		}
+		if (i_listen >= 0 && (fds[i_listen].revents & POLLIN)) {
+			int c = accept4(l->listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
+			if (c >= 0) {
+				if (l->client_fd >= 0) {
+					close(c); /* one host at a time, like a serial port */
+				} else {
+					int one = 1;
+					setsockopt(c, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+					l->client_fd = c;
+					host_opened(l);
+				}
+			}
+		}
+		if (i_client >= 0 && l->client_fd >= 0) {
+			short ev = fds[i_client].revents;
+			int gone = (ev & (POLLHUP | POLLERR)) != 0;
+			if (!gone && (ev & POLLIN))
+				gone = pump_in(l, l->client_fd) < 0;
+			if (!gone)
+				gone = pump_out(l, l->client_fd) < 0;
+			if (gone) {
+				close(l->client_fd);
+				l->client_fd = -1;
+				if (!pty_open) {
+					atomic_store(&l->host_open, 0);
+					discard_out(l);
+				}
+			}
+		}
+	}
+	return NULL;
+}
+
+int link_open(link_t *l, size_t out_cap, char *err, size_t errlen)
+{
+	memset(l, 0, sizeof *l);
+	l->listen_fd = l->client_fd = l->wake_fd = -1;
+	l->master_fd = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+	if (l->master_fd < 0 || grantpt(l->master_fd) || unlockpt(l->master_fd) ||
+	    ptsname_r(l->master_fd, l->slave_path, sizeof l->slave_path)) {
+		snprintf(err, errlen, "cannot create a pseudo-terminal: %s", strerror(errno));
+		return -1;
+	}
+	/* Raw mode from the start: a cooked tty would echo the device's bytes back to it in the
+	 * moment between a host's open() and its own tcsetattr(). Opening and closing the slave
+	 * once also puts the master in the "no host" (POLLHUP) state the I/O thread watches. */
+	int s = open(l->slave_path, O_RDWR | O_NOCTTY | O_CLOEXEC);
+	if (s < 0) {
+		snprintf(err, errlen, "cannot open %s: %s", l->slave_path, strerror(errno));
+		return -1;
+	}
+	struct termios tio;
+	tcgetattr(s, &tio);
+	cfmakeraw(&tio);
+	cfsetspeed(&tio, B115200);
+	tcsetattr(s, TCSANOW, &tio);
+	close(s);
+
+	l->wake_fd = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+	if (l->wake_fd < 0 || ring_init(&l->out, out_cap) || ring_init(&l->in, 1 << 16)) {
+		snprintf(err, errlen, "cannot allocate the link: %s", strerror(errno));
+		return -1;
+	}
+	l->out_limit = l->out.cap;
+	if (pthread_create(&l->thread, NULL, link_thread, l)) {
+		snprintf(err, errlen, "cannot start the link thread");
+		return -1;
+	}
+	l->thread_started = 1;
+	return 0;
+}
+
+int link_listen_tcp(link_t *l, int port)
+{
+	int fd = socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+	if (fd < 0)
+		return -1;
+	int one = 1;
+	setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+	struct sockaddr_in a = {.sin_family = AF_INET, .sin_port = htons((uint16_t)port),
+	                        .sin_addr.s_addr = htonl(INADDR_LOOPBACK)};
+	socklen_t alen = sizeof a;
+	if (bind(fd, (struct sockaddr *)&a, sizeof a) || listen(fd, 1) ||
+	    getsockname(fd, (struct sockaddr *)&a, &alen)) {
+		close(fd);
+		return -1;
+	}
+	/* The I/O thread reads listen_fd on its next turn (at most 20 ms later). */
+	l->listen_fd = fd;
+	uint64_t wake = 1;
+	ssize_t n = write(l->wake_fd, &wake, sizeof wake);
+	(void)n;
+	return ntohs(a.sin_port);
+}
+
+void link_close(link_t *l)
+{
+	if (l->thread_started) {
+		atomic_store(&l->quit, 1);
+		uint64_t one = 1;
+		ssize_t n = write(l->wake_fd, &one, sizeof one);
+		(void)n;
+		pthread_join(l->thread, NULL);
+	}
+	if (l->client_fd >= 0)
+		close(l->client_fd);
+	if (l->listen_fd >= 0)
+		close(l->listen_fd);
+	if (l->master_fd >= 0)
+		close(l->master_fd);
+	if (l->wake_fd >= 0)
+		close(l->wake_fd);
+	free(l->out.buf);
+	free(l->in.buf);
+	memset(l, 0, sizeof *l);
+	l->master_fd = l->listen_fd = l->client_fd = l->wake_fd = -1;
+}

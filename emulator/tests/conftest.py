@@ -1,0 +1,36 @@
+"""Fixtures for the emulator tests: the real firmware ELF on the simulated board."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from emulator import Emulator
+from emulator._native import DEFAULT_ELF, DEFAULT_LIBRARY, REPO_ROOT
+
+STALL_ELF = REPO_ROOT / "build" / "firmware-stall" / "firmware.elf"
+
+
+def _need(path: Path, target: str) -> None:
+    if not path.exists():
+        pytest.fail(f"{path} is missing: run `make {target}` (make test builds it first)")
+
+
+@pytest.fixture
+def emu():
+    """A fresh emulator in lock-step mode, closed after the test."""
+    _need(DEFAULT_LIBRARY, "emulator")
+    _need(DEFAULT_ELF, "firmware")
+    e = Emulator(DEFAULT_ELF)
+    yield e
+    e.close()
+
+
+@pytest.fixture
+def free_emu(emu):
+    """The emulator free-running as fast as it can, for tests that go through a host client
+    (the client blocks on the port, so the simulation must run on its own)."""
+    emu.run(speed=math.inf)
+    yield emu
+    emu.pause()

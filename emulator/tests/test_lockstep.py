@@ -1,0 +1,66 @@
+"""Lock-step basics: boot banner, frames, determinism, ADC answers, measured on the trace."""
+from __future__ import annotations
+
+import numpy as np
+
+from emulator import Emulator, signals
+from emulator.trace import ADC, RESET, TIMER1, TX
+from glove.protocol import FrameDecoder
+
+
+def decode_tx(trace):
+    data, _, _ = trace.tx_bytes()
+    dec = FrameDecoder()
+    return dec.feed(data), dec
+
+
+def test_boot_banner_and_frames_at_power_on(emu):
+    emu.start_trace()
+    emu.advance(200)
+    out, dec = decode_tx(emu.take_trace())
+    assert out.lines[0].startswith("BOOT glove ") and "reset=POWERON" in out.lines[0]
+    assert out.lines[1].startswith("INFO ")
+    assert len(out) >= 60  # 350 Hz for ~0.2 s
+    assert dec.stats.lost == 0 and dec.stats.rejected == 0
+    assert np.all(np.diff(out.seq.astype(int)) == 1)
+
+
+def test_advance_is_exact_and_deterministic(emu):
+    emu.advance(123.4)
+    assert 0 <= emu.cycle - emu.cycles(0.1234) < 8  # stops within one instruction
+    sig = signals.Sine(300, 3.0, offset_mv=2500) + signals.Noise(20, seed=5)
+    with Emulator(emu.elf) as other:
+        other.advance(123.4)
+        for e in (emu, other):
+            e.set_flex(2, sig)
+            e.start_trace()
+        emu.advance(176.6)                 # one call...
+        for ms in (0.3, 50, 26.3, 100):    # ...or four odd ones: the same run
+            other.advance(ms)
+        a, b = emu.take_trace(), other.take_trace()
+    assert len(a) > 1500
+    assert np.array_equal(a.events, b.events)  # same bytes, same ADC values, same cycles
+
+
+def test_adc_reads_back_the_synthetic_voltage(emu):
+    mv = [500.0, 1234.0, 2500.0, 3900.0, 4999.0]
+    for ch, v in enumerate(mv):
+        emu.set_flex(ch, signals.Constant(v))
+    emu.start_trace()
+    emu.advance(100)
+    tr = emu.take_trace()
+    out, _ = decode_tx(tr)
+    expected = signals.mv_to_adc(mv)
+    assert np.array_equal(out.readings[-1], expected)
+    adc = tr.of(ADC)
+    assert set(np.unique(adc["ch"])) == {0, 1, 2, 3, 4}
+    for ch, v in enumerate(mv):
+        assert np.all(adc["value"][adc["ch"] == ch] == round(v))
+
+
+def test_timer1_interrupt_is_traced_at_350_hz(emu):
+    emu.start_trace([TIMER1, RESET])
+    emu.advance(1000)
+    t1 = emu.take_trace().of(TIMER1)["cycle"]
+    period = np.diff(t1)
+    assert abs(np.median(period) - 5714 * 8) <= 2   # 5714 ticks of 0.5 us, in 16 MHz cycles
