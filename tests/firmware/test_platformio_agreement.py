@@ -1,0 +1,163 @@
+"""The offline firmware builds compile what PlatformIO would.
+
+`make native-test` (CMake) and `make firmware` (make + avr-gcc) do not run PlatformIO: they read
+sources, flags and suites from platformio.ini through firmware/platformio_env.py. These tests read
+platformio.ini on their own (plain configparser, no shared code) and check that what the two builds
+actually compile -- CMake's compile_commands.json and the avr-gcc command lines `make -n` prints --
+is the same set of sources with the same flags, and that the CMake build has one suite per
+firmware/test/test_* folder, as `pio test` would.
+"""
+from __future__ import annotations
+
+import configparser
+import json
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+SRC = ROOT / "firmware" / "src"
+TEST = ROOT / "firmware" / "test"
+
+
+def ini() -> configparser.ConfigParser:
+    cp = configparser.ConfigParser(interpolation=None, inline_comment_prefixes=(";",))
+    cp.read(ROOT / "platformio.ini")
+    return cp
+
+
+def env_flags(cp: configparser.ConfigParser, env: str) -> list[str]:
+    """build_flags of [env:NAME], with ${env.build_flags} expanded by hand."""
+    section = f"env:{env}"
+    if cp.has_option(section, "build_flags"):
+        raw = cp.get(section, "build_flags")
+    elif cp.has_option(section, "extends"):
+        return env_flags(cp, cp.get(section, "extends").removeprefix("env:"))
+    else:
+        raw = cp.get("env", "build_flags")
+    return raw.replace("${env.build_flags}", cp.get("env", "build_flags")).split()
+
+
+def compiler_flags(command: list[str]) -> set[str]:
+    """The flags of a compile command that a project can set (not paths, outputs or -c)."""
+    return {a for a in command if re.match(r"-(W|D|std=|f|O|m|g|pthread)", a)}
+
+
+def test_platformio_ini_is_the_standard_project_file():
+    cp = ini()
+    assert cp.get("platformio", "src_dir") == "firmware/src"
+    assert cp.get("platformio", "test_dir") == "firmware/test"
+    avr = cp["env:megaatmega2560"]
+    assert (avr["platform"], avr["board"], avr["framework"]) == ("atmelavr", "megaatmega2560", "arduino")
+    native = cp["env:native"]
+    assert native["platform"] == "native"
+    assert native["test_framework"] == "googletest"
+    assert native.get("test_build_src") == "yes"
+    # Both environments share the project's flags.
+    common = cp.get("env", "build_flags").split()
+    assert set(common) <= set(env_flags(cp, "native"))
+    assert set(common) <= set(env_flags(cp, "megaatmega2560"))
+
+
+@pytest.fixture(scope="module")
+def cmake_build(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("native-config")
+    subprocess.run(["cmake", "-S", str(ROOT / "firmware"), "-B", str(out), "-DCMAKE_BUILD_TYPE=Debug"],
+                   check=True, capture_output=True, text=True)
+    return out
+
+
+def test_native_build_compiles_the_native_env_sources_with_its_flags(cmake_build: Path):
+    cp = ini()
+    commands = json.loads((cmake_build / "compile_commands.json").read_text())
+    firmware_files = {Path(c["file"]).resolve() for c in commands if Path(c["file"]).resolve().parent == SRC}
+    # build_src_filter = +<*> -<board_avr.cpp> -<main.cpp>
+    expected = {p.resolve() for p in SRC.glob("*.cpp")} - {SRC / "board_avr.cpp", SRC / "main.cpp"}
+    assert "-<board_avr.cpp>" in cp.get("env:native", "build_src_filter")
+    assert firmware_files == expected
+    want = set(env_flags(cp, "native"))
+    for c in commands:
+        flags = compiler_flags(shlex.split(c["command"])) - {"-g"}  # -g: CMake's Debug build type
+        if Path(c["file"]).resolve().parent != SRC:
+            # Test files also get what the GoogleTest package itself requires of its users.
+            flags = {f for f in flags if not f.startswith("-DGTEST_")}
+        assert flags == want, c["file"]
+
+
+def test_native_build_has_one_suite_per_test_folder(cmake_build: Path):
+    suites = sorted(p.name for p in TEST.glob("test_*") if p.is_dir())
+    assert len(suites) >= 6
+    commands = json.loads((cmake_build / "compile_commands.json").read_text())
+    compiled = {Path(c["file"]).resolve() for c in commands}
+    targets = {m.group(1) for c in commands for m in [re.search(r"CMakeFiles/(test_\w+)\.dir/", c["command"])] if m}
+    assert sorted(targets) == suites
+    for suite in suites:
+        for cpp in (TEST / suite).glob("*.cpp"):
+            assert cpp.resolve() in compiled
+    recorded = (cmake_build / "pio_build.txt").read_text()
+    assert f"suites={';'.join(suites)}" in recorded
+
+
+def avr_commands(target: str) -> list[list[str]]:
+    """avr-g++ command lines `make -n -B TARGET` would run for the firmware's own sources."""
+    out = subprocess.run(["make", "--no-print-directory", "-n", "-B", target], cwd=ROOT, check=True,
+                         capture_output=True, text=True).stdout
+    cmds = []
+    for line in out.splitlines():
+        words = shlex.split(line)
+        if words and words[0] == "avr-g++" and "-c" in words and any(w.startswith(str(SRC) + "/") for w in words):
+            cmds.append(words)
+    return cmds
+
+
+@pytest.mark.parametrize("target,env", [("firmware", "megaatmega2560"), ("firmware-stall", "megaatmega2560_stall")])
+def test_avr_build_compiles_the_avr_env_sources_with_its_flags(target: str, env: str):
+    cp = ini()
+    assert cp.get("env:megaatmega2560", "build_src_filter") == "+<*>"
+    cmds = avr_commands(target)
+    files = {Path(next(w for w in c if w.startswith(str(SRC) + "/"))) for c in cmds}
+    assert files == set(SRC.glob("*.cpp"))
+    want = env_flags(cp, env)
+    for c in cmds:
+        # The env's own flags, in order, after the platform's (PlatformIO appends build_flags last).
+        project = [w for w in c if w in want or w.startswith("-DCONFIG_")]
+        assert project == want, c
+        assert "-mmcu=atmega2560" in c and "-DF_CPU=16000000L" in c and "-DARDUINO_AVR_MEGA2560" in c
+
+
+def test_platformio_env_reader_follows_extends_and_filters(tmp_path: Path):
+    sys.path.insert(0, str(ROOT / "firmware"))
+    try:
+        import platformio_env  # type: ignore
+    finally:
+        sys.path.pop(0)
+    (tmp_path / "src").mkdir()
+    for name in ("a.cpp", "b.cpp", "c.h", "d.c"):
+        (tmp_path / "src" / name).write_text("")
+    ini_text = """
+[platformio]
+src_dir = src
+[env]
+build_flags = -DX=1
+[env:one]
+build_src_filter = +<*> -<b.cpp>
+[env:two]
+extends = env:one
+build_flags = ${env.build_flags} -DY=2
+"""
+    (tmp_path / "platformio.ini").write_text(ini_text)
+    saved = platformio_env.ROOT
+    platformio_env.ROOT = tmp_path
+    try:
+        cfg = platformio_env.ProjectConfig(tmp_path / "platformio.ini")
+        assert cfg.flags("one") == ["-DX=1"]
+        assert cfg.flags("two") == ["-DX=1", "-DY=2"]
+        assert [p.name for p in cfg.sources("two")] == ["a.cpp", "d.c"]
+        with pytest.raises(SystemExit):
+            cfg.flags("three")
+    finally:
+        platformio_env.ROOT = saved
