@@ -80,26 +80,37 @@ class GaussianBasis:
 
     def __call__(self, phase: np.ndarray | float) -> np.ndarray:
         """Basis values, shape (n_phases, K); each row sums to one."""
-        z = _check_phase(phase)
-        # Subtracting the row's smallest exponent changes nothing after normalization but keeps the
-        # largest term at exp(0) = 1, so the sum cannot underflow to 0 (0/0) for narrow Gaussians.
+        return self._transposed(_check_phase(phase)).T
+
+    def _transposed(self, z: np.ndarray) -> np.ndarray:
+        """Basis values as (K, n): the long phase axis innermost makes every step a fast stride-1 loop."""
         c = self.center_array
+        # Subtracting the nearest center's exponent changes nothing after normalization but keeps
+        # the largest term at exp(0) = 1, so the sum cannot underflow to 0 (0/0) for narrow Gaussians.
         ordered = np.sort(c)
         right = np.clip(np.searchsorted(ordered, z), 0, c.size - 1)
         left = np.maximum(right - 1, 0)
         nearest = np.minimum(np.abs(z - ordered[left]), np.abs(z - ordered[right]))
-        diff = z[:, None] - c[None, :]
-        g = np.exp((nearest[:, None] ** 2 - diff * diff) * (0.5 / self.width))
-        return g / g.sum(axis=1, keepdims=True)
+        # One buffer, updated in place: fresh allocations of this size cost more than the arithmetic.
+        g = np.subtract(c[:, None], z[None, :])
+        np.square(g, out=g)
+        np.subtract(np.square(nearest)[None, :], g, out=g)
+        np.multiply(g, 0.5 / self.width, out=g)
+        np.exp(g, out=g)
+        g /= g.sum(axis=0)[None, :]
+        return g
 
     def derivative(self, phase: np.ndarray | float) -> np.ndarray:
         """d psi_k / d z, shape (n_phases, K): psi_k (c_k - sum_j psi_j c_j) / h.
 
         Divide by the duration in seconds to get velocities in real time units.
         """
-        psi = self(phase)
+        psi = self._transposed(_check_phase(phase))  # (K, n)
         c = self.center_array
-        return psi * (c[None, :] - (psi @ c)[:, None]) / self.width
+        out = np.subtract(c[:, None], (c @ psi)[None, :])
+        out *= psi
+        out *= 1.0 / self.width
+        return out.T
 
 
 def _check_phase(phase: np.ndarray | float) -> np.ndarray:

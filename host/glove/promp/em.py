@@ -12,9 +12,11 @@ Everything runs on per-demonstration sufficient statistics (A^T A, A^T Y, sum y^
 samples, and demonstrations of the same length share their posterior covariance, so an iteration
 costs a few (D K)^3 products per distinct length, whatever the number of samples.
 
-Sigma is used through a factor L (Sigma = L L^T, L possibly rank-deficient), so the E-step never
-inverts Sigma: w = mu + L v with v ~ N(0, I), and the posterior of v has precision
-C = I + L^T G L / sigma^2 (G = I_D (x) A^T A).
+EM keeps Sigma positive definite (it starts from the regularized ridge estimate, and every update
+adds posterior covariances), so its iterations use the information form. The likelihood of a
+given model (log_likelihood) uses Sigma through a factor L (Sigma = L L^T, L possibly
+rank-deficient), so it also works for a singular Sigma: w = mu + L v with v ~ N(0, I), and the
+posterior of v has precision C = I + L^T G L / sigma^2 (G = I_D (x) A^T A).
 """
 from __future__ import annotations
 
@@ -22,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import linalg
+from scipy.linalg import lapack
 
 
 @dataclass
@@ -63,23 +66,26 @@ def _block_apply(gram: np.ndarray, x: np.ndarray, n_joints: int) -> np.ndarray:
 
 
 def _group_terms(group: DemoGroup, mean: np.ndarray, lfac: np.ndarray, noise: float, n_joints: int):
-    """Posterior and likelihood terms of one group: means m_i, L V L^T, tr(V), per-demo log-lik."""
+    """Posterior and likelihood terms of one group: means m_i, covariance P, tr(G P), log-liks."""
     gl = _block_apply(group.gram, lfac, n_joints)  # G L
-    ltgl = lfac.T @ gl
-    c = ltgl / noise
+    c = lfac.T @ gl / noise
     c[np.diag_indices_from(c)] += 1.0
-    chol = linalg.cho_factor(c, lower=True, check_finite=False)
-    v = linalg.cho_solve(chol, np.eye(c.shape[0]), check_finite=False)
-    v = 0.5 * (v + v.T)
-    logdet_c = 2.0 * np.sum(np.log(np.diag(chol[0])))
+    chol = linalg.cholesky(c, lower=True, check_finite=False)  # C = R R^T
+    x = linalg.solve_triangular(chol, lfac.T, lower=True, check_finite=False)  # R^-1 L^T
+    post_cov = x.T @ x  # P = L C^-1 L^T
+    post_cov = 0.5 * (post_cov + post_cov.T)
+    k = group.gram.shape[0]
+    blocks = post_cov.reshape(n_joints, k, n_joints, k)[np.arange(n_joints), :, np.arange(n_joints), :]
+    trace_gp = float(np.sum(blocks * group.gram[None]))  # tr((I_D (x) G) P), diagonal blocks only
+    logdet_c = 2.0 * np.sum(np.log(np.diag(chol)))
     gmean = _block_apply(group.gram, mean[:, None], n_joints)[:, 0]  # G mu
     u = (group.rhs - gmean[None, :]) @ lfac / noise  # (n_g, r)
-    vu = u @ v
+    vu = linalg.cho_solve((chol, True), u.T, check_finite=False).T  # C^-1 u
     post_mean = mean[None, :] + vu @ lfac.T
     rr = group.sq - 2.0 * group.rhs @ mean + mean @ gmean  # ||y - Phi mu||^2
     n = group.n_samples * n_joints
     loglik = -0.5 * (n * np.log(2.0 * np.pi * noise) + logdet_c + rr / noise - np.sum(u * vu, axis=1))
-    return post_mean, lfac @ v @ lfac.T, float(np.trace(v)), loglik
+    return post_mean, post_cov, trace_gp, loglik
 
 
 def log_likelihood(groups: list[DemoGroup], mean: np.ndarray, cov: np.ndarray, noise: float,
@@ -89,14 +95,43 @@ def log_likelihood(groups: list[DemoGroup], mean: np.ndarray, cov: np.ndarray, n
     return np.concatenate([_group_terms(g, mean, lfac, noise, n_joints)[3] for g in groups])
 
 
-def _log_prior(lfac: np.ndarray, prior_var: float, strength: float) -> float:
-    if strength == 0.0:
-        return 0.0
-    diag = np.diag(lfac)
-    if np.any(np.triu(lfac, 1)) or np.any(diag <= 0):  # eigh factor: Sigma not positive definite
-        return -np.inf
-    inv = linalg.solve_triangular(lfac, np.eye(lfac.shape[0]), lower=True, check_finite=False)
-    return -0.5 * strength * (2.0 * np.sum(np.log(diag)) + prior_var * np.sum(inv * inv))
+def spd_inverse(a: np.ndarray) -> tuple[np.ndarray, float]:
+    """(a^-1, log det a) of a symmetric positive definite matrix, by Cholesky (LinAlgError if not)."""
+    chol, info = lapack.dpotrf(a, lower=1, clean=1)
+    if info != 0:
+        raise np.linalg.LinAlgError("matrix is not positive definite")
+    inv, info = lapack.dpotri(chol, lower=1)
+    if info != 0:
+        raise np.linalg.LinAlgError("matrix is singular")
+    inv = np.tril(inv) + np.tril(inv, -1).T
+    return inv, 2.0 * float(np.sum(np.log(np.diag(chol))))
+
+
+def _iteration_terms(group: DemoGroup, mean: np.ndarray, precision: np.ndarray, logdet_cov: float,
+                     noise: float, n_joints: int):
+    """The E-step of one group in information form (Sigma positive definite, as EM keeps it).
+
+    P = (Sigma^-1 + G / s^2)^-1, m_i = mu + P (b_i - G mu) / s^2, and by the determinant lemma and
+    Woodbury log N(y_i) = -(n log 2 pi s^2 + log|Sigma| + log|P^-1| + r_i^T r_i / s^2
+    - (b_i - G mu)^T P (b_i - G mu) / s^4) / 2. Same values as _group_terms, half the work.
+    """
+    k = group.gram.shape[0]
+    info = precision.copy()
+    idx = np.arange(n_joints)
+    view = info.reshape(n_joints, k, n_joints, k)
+    view[idx, :, idx, :] += group.gram[None] / noise
+    post_cov, logdet_info = spd_inverse(info)
+    blocks = post_cov.reshape(n_joints, k, n_joints, k)[idx, :, idx, :]
+    trace_gp = float(np.sum(blocks * group.gram[None]))  # tr((I_D (x) G) P)
+    gmean = _block_apply(group.gram, mean[:, None], n_joints)[:, 0]
+    resid = group.rhs - gmean[None, :]  # b_i - G mu
+    ps = resid @ post_cov / noise
+    post_mean = mean[None, :] + ps
+    rr = group.sq - 2.0 * group.rhs @ mean + mean @ gmean
+    n = group.n_samples * n_joints
+    loglik = -0.5 * (n * np.log(2.0 * np.pi * noise) + logdet_cov + logdet_info + rr / noise
+                     - np.sum(resid * ps, axis=1) / noise)
+    return post_mean, post_cov, trace_gp, loglik
 
 
 def fit(groups: list[DemoGroup], mean: np.ndarray, cov: np.ndarray, noise: float, n_joints: int, *,
@@ -109,9 +144,11 @@ def fit(groups: list[DemoGroup], mean: np.ndarray, cov: np.ndarray, noise: float
     result = EMResult(mean, cov, noise)
     previous = -np.inf
     for _ in range(max_iter + 1):
-        lfac = factor(cov)
-        terms = [_group_terms(g, mean, lfac, noise, n_joints) for g in groups]
-        objective = float(sum(t[3].sum() for t in terms)) + _log_prior(lfac, prior_var, prior_strength)
+        precision, logdet_cov = spd_inverse(cov)
+        terms = [_iteration_terms(g, mean, precision, logdet_cov, noise, n_joints) for g in groups]
+        objective = float(sum(t[3].sum() for t in terms))
+        if prior_strength:
+            objective -= 0.5 * prior_strength * (logdet_cov + prior_var * float(np.trace(precision)))
         result.objective.append(objective)
         result.mean, result.cov, result.noise_var = mean, cov, noise
         if objective - previous <= tol * abs(objective):
@@ -134,8 +171,7 @@ def fit(groups: list[DemoGroup], mean: np.ndarray, cov: np.ndarray, noise: float
         for g, t in zip(groups, terms):
             m = t[0]
             gm = _block_apply(g.gram, m.T, n_joints).T  # G m_i, (n_g, DK)
-            rank = lfac.shape[1]
             sse += float(np.sum(g.sq - 2.0 * np.sum(g.rhs * m, axis=1) + np.sum(m * gm, axis=1)))
-            sse += len(g.sq) * noise * (rank - t[2])  # tr(G P) = sigma^2 (r - tr V)
+            sse += len(g.sq) * t[2]  # + tr(G P): the posterior spread of the weights
         mean, cov, noise = new_mean, new_cov, max(sse / n_total, noise_floor)
     return result

@@ -84,7 +84,7 @@ def impedance_gains(promp: "ProMP", steps: int | np.ndarray = 3001,
         raise ValueError("n_std must be > 0")
 
     z = promp._phase(steps)
-    std = promp.std_trajectory(z)
+    std = promp.std_trajectory(steps)
     if lim.reference_std is None:
         s_ref = np.median(std, axis=0)
     else:

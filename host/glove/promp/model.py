@@ -79,6 +79,10 @@ class ProMP:
             raise ValueError(f"{len(joint_names)} joint names for {self.n_joints} joints")
         self.joint_names = None if joint_names is None else [str(n) for n in joint_names]
         self.fit_report = fit_report
+        # Basis values on the evenly spaced grids asked for most recently, keyed by (steps, deriv):
+        # a controller or a plot asks for the same grid again and again. Shared with the models
+        # derived by conditioning (same basis), never with others.
+        self._grid_cache: dict[tuple[int, bool], np.ndarray] = {}
 
     @property
     def n_basis(self) -> int:
@@ -155,8 +159,8 @@ class ProMP:
         noise = max(sse / n_total, noise_floor)
         report = FitReport("ridge", n_demos, float(ridge), float(prior_std))
         if method == "em":
-            if prior_strength > 0 and prior_std == 0:
-                raise ValueError("MAP EM needs prior_std > 0 (or prior_strength=0 for maximum likelihood)")
+            if prior_std == 0:
+                raise ValueError("EM needs prior_std > 0: it starts from a full-rank covariance")
             result = em.fit(groups, mean, cov, noise, n_joints, prior_var=prior_std**2,
                             prior_strength=float(prior_strength), noise_floor=noise_floor,
                             max_iter=max_iter, tol=tol)
@@ -171,22 +175,38 @@ class ProMP:
             return phase_grid(steps)
         return _check_phase(steps)
 
+    def _values(self, steps: int | np.ndarray, deriv: bool = False) -> np.ndarray:
+        """Basis values (or phase derivatives) at `steps`, cached for evenly spaced grids."""
+        if np.ndim(steps) != 0:
+            z = _check_phase(steps)
+            return self.basis.derivative(z) if deriv else self.basis(z)
+        key = (int(steps), deriv)
+        values = self._grid_cache.get(key)
+        if values is None:
+            z = phase_grid(steps)
+            values = self.basis.derivative(z) if deriv else self.basis(z)
+            values.flags.writeable = False
+            if len(self._grid_cache) >= 4:
+                self._grid_cache.pop(next(iter(self._grid_cache)))
+            self._grid_cache[key] = values
+        return values
+
     @property
     def _mean_matrix(self) -> np.ndarray:
         return self.weight_mean.reshape(self.n_joints, self.n_basis).T  # (K, D)
 
     def mean_trajectory(self, steps: int | np.ndarray = 3001) -> np.ndarray:
         """Mean positions (n, D) at `steps` evenly spaced phases, or at the given phases."""
-        return self.basis(self._phase(steps)) @ self._mean_matrix
+        return self._values(steps) @ self._mean_matrix
 
     def mean_velocity(self, steps: int | np.ndarray = 3001, duration: float = 15.0) -> np.ndarray:
         """Mean velocities (n, D) in joint units per second for a movement lasting `duration` s."""
         _check_duration(duration)
-        return self.basis.derivative(self._phase(steps)) @ self._mean_matrix / duration
+        return self._values(steps, deriv=True) @ self._mean_matrix / duration
 
     def var_trajectory(self, steps: int | np.ndarray = 3001) -> np.ndarray:
         """Marginal variance (n, D) of every joint at every step."""
-        return _diag_quadratic(self.basis, self._phase(steps), self.weight_cov, self.n_joints, False)
+        return _diag_quadratic(self._values(steps), self.weight_cov, self.n_joints)
 
     def std_trajectory(self, steps: int | np.ndarray = 3001) -> np.ndarray:
         """Marginal standard deviation (n, D) of every joint at every step."""
@@ -195,7 +215,7 @@ class ProMP:
     def std_velocity(self, steps: int | np.ndarray = 3001, duration: float = 15.0) -> np.ndarray:
         """Standard deviation (n, D) of the velocities, joint units per second."""
         _check_duration(duration)
-        var = _diag_quadratic(self.basis, self._phase(steps), self.weight_cov, self.n_joints, True)
+        var = _diag_quadratic(self._values(steps, deriv=True), self.weight_cov, self.n_joints)
         return np.sqrt(var) / duration
 
     def cov_trajectory(self, steps: int | np.ndarray = 3001) -> np.ndarray:
@@ -217,7 +237,7 @@ class ProMP:
         rng = np.random.default_rng(rng)
         lfac = em.factor(self.weight_cov)
         w = self.weight_mean[None, :] + rng.standard_normal((int(n_samples), lfac.shape[1])) @ lfac.T
-        a = self.basis(self._phase(steps))
+        a = self._values(steps)
         return np.matmul(a, w.reshape(-1, self.n_joints, self.n_basis).transpose(0, 2, 1))
 
     def log_likelihood(self, trajectory: np.ndarray, phase: np.ndarray | None = None) -> float:
@@ -245,20 +265,31 @@ class ProMP:
 
     # ------------------------------------------------------------------ conditioning
     def condition(self, phase: float | Sequence[float], value: np.ndarray | Sequence[float],
-                  joints: Sequence[int] | None = None, std: float | np.ndarray = 0.0) -> "ProMP":
+                  joints: Sequence[int] | None = None, std: float | np.ndarray = 0.0, *,
+                  within_std: bool = True) -> "ProMP":
         """The ProMP conditioned on passing through `value` at `phase` (within `std`).
 
         phase may be a list of phases, with value then (n_phases, n_selected_joints); `joints`
         selects the joints the values are for (default all) and applies to every phase.
+        See condition_via for `within_std`.
         """
         phases = np.atleast_1d(np.asarray(phase, dtype=float))
         values = np.asarray(value, dtype=float).reshape(phases.size, -1)
         stds = np.broadcast_to(np.asarray(std, dtype=float), values.shape)
         return self.condition_via([ViaPoint(float(p), v, joints, s)
-                                   for p, v, s in zip(phases, values, stds)])
+                                   for p, v, s in zip(phases, values, stds)], within_std=within_std)
 
-    def condition_via(self, vias: Sequence[ViaPoint]) -> "ProMP":
-        """The ProMP conditioned on several via points at once (one Gaussian update)."""
+    def condition_via(self, vias: Sequence[ViaPoint], *, within_std: bool = True) -> "ProMP":
+        """The ProMP conditioned on several via points at once (one Gaussian update).
+
+        The update is Paraschos et al.'s, with observation noise std^2 per via value. Where the
+        model is much more confident than std that the trajectory is elsewhere, that update stops
+        short of the value (it weighs the via point against the demonstrations). With
+        within_std=True (default) the conditioned mean is guaranteed to pass within std of every
+        value: the observation noise is scaled down by the largest factor alpha in [0, 1] that
+        achieves it (alpha = 1, the plain update, whenever that already does). within_std=False
+        gives the plain update.
+        """
         d, k = self.n_joints, self.n_basis
         rows, targets, variances = [], [], []
         for i, via in enumerate(vias):
@@ -284,18 +315,36 @@ class ProMP:
             return self
         h, y, r = np.vstack(rows), np.concatenate(targets), np.concatenate(variances)
         sh = self.weight_cov @ h.T  # Sigma H^T
-        s = h @ sh
-        s[np.diag_indices_from(s)] += r
-        try:
-            chol = linalg.cho_factor(s, lower=True, check_finite=False)
+        hsh = h @ sh
+        innovation = y - h @ self.weight_mean
+        tolerance = np.sqrt(r)
+
+        def solve(alpha: float):
+            s = hsh.copy()
+            s[np.diag_indices_from(s)] += alpha**2 * r
+            try:
+                chol = linalg.cho_factor(s, lower=True, check_finite=False)
+            except linalg.LinAlgError:
+                raise ValueError(
+                    "the via points are incompatible with the model's covariance (it has no "
+                    "variance there): fit with prior_std > 0, or give the via points a std > 0"
+                ) from None
             gain = linalg.cho_solve(chol, sh.T, check_finite=False).T  # Sigma H^T S^-1
-        except linalg.LinAlgError:
-            raise ValueError(
-                "the via points are incompatible with the model's covariance (it has no variance "
-                "there): fit with prior_std > 0, or give the via points a std > 0") from None
-        mean = self.weight_mean + gain @ (y - h @ self.weight_mean)
+            miss = np.abs(innovation - hsh @ linalg.cho_solve(chol, innovation, check_finite=False))
+            return gain, bool(np.all(miss <= tolerance * (1 - 1e-9) + 1e-12 * np.abs(y).max()))
+
+        gain, ok = solve(1.0)
+        if within_std and not ok:
+            lo, hi = 0.0, 1.0  # lo always satisfies the tolerance (alpha = 0 is exact)
+            for _ in range(40):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if solve(mid)[1] else (lo, mid)
+            gain = solve(lo)[0]
+        mean = self.weight_mean + gain @ innovation
         cov = self.weight_cov - gain @ sh.T
-        return ProMP(self.basis, mean, cov, self.noise_var, self.joint_names, self.fit_report)
+        child = ProMP(self.basis, mean, cov, self.noise_var, self.joint_names, self.fit_report)
+        child._grid_cache = self._grid_cache
+        return child
 
     # ------------------------------------------------------------------ control
     def gains(self, steps: int | np.ndarray = 3001, limits: "ImpedanceLimits | None" = None):
@@ -309,15 +358,14 @@ def _check_duration(duration: float) -> None:
         raise ValueError(f"duration must be positive seconds, got {duration}")
 
 
-def _diag_quadratic(basis: GaussianBasis, z: np.ndarray, cov: np.ndarray, d: int, deriv: bool) -> np.ndarray:
-    """psi_t^T Sigma_{jj} psi_t for every step t and joint j (only the diagonal blocks are used)."""
-    k = basis.n_basis
+def _diag_quadratic(values: np.ndarray, cov: np.ndarray, d: int) -> np.ndarray:
+    """a_t^T Sigma_jj a_t for every row a_t of `values` and joint j (only diagonal blocks are used)."""
+    k = values.shape[1]
     blocks = cov.reshape(d, k, d, k)[np.arange(d), :, np.arange(d), :]  # (D, K, K)
     stacked = blocks.transpose(1, 0, 2).reshape(k, d * k)
-    out = np.empty((z.size, d))
-    for start in range(0, z.size, _CHUNK):
-        zc = z[start:start + _CHUNK]
-        a = basis.derivative(zc) if deriv else basis(zc)
+    out = np.empty((values.shape[0], d))
+    for start in range(0, values.shape[0], _CHUNK):
+        a = values[start:start + _CHUNK]
         left = (a @ stacked).reshape(a.shape[0], d, k)
         out[start:start + a.shape[0]] = np.einsum("tdk,tk->td", left, a)
     return np.maximum(out, 0.0)

@@ -1,0 +1,125 @@
+"""Sampling, per-step covariance, gains, storage and plots."""
+import numpy as np
+import pytest
+
+from glove.promp import ImpedanceLimits, ProMP, load, plot_promp, save
+
+from .conftest import make_demos
+
+
+@pytest.fixture
+def promp():
+    return ProMP.fit(make_demos(8, 3, 200, seed=30), 10, joint_names=["thumb", "index", "middle"])
+
+
+def test_samples_follow_the_model(promp):
+    samples = promp.sample(4000, 50, rng=1)
+    assert samples.shape == (4000, 50, 3)
+    mean, std = promp.mean_trajectory(50), promp.std_trajectory(50)
+    assert np.abs(samples.mean(axis=0) - mean).max() < 4 * std.max() / np.sqrt(4000) * 1.5
+    assert np.allclose(samples.std(axis=0), std, rtol=0.08)
+    cov = promp.cov_trajectory(50)
+    empirical = np.einsum("ntd,nte->tde", samples - mean, samples - mean) / 4000
+    assert np.abs(empirical - cov).max() < 0.1 * np.abs(cov).max()
+    assert np.array_equal(promp.sample(3, 20, rng=7), promp.sample(3, 20, rng=7))
+
+
+def test_per_step_covariance_diagonal_is_the_variance(promp):
+    cov = promp.cov_trajectory(3001)
+    assert cov.shape == (3001, 3, 3)
+    assert np.allclose(np.diagonal(cov, axis1=1, axis2=2), promp.var_trajectory(3001), rtol=1e-10)
+    assert np.linalg.eigvalsh(cov).min() > -1e-12
+
+
+def test_gains_are_stiff_where_demonstrations_agree():
+    demos = make_demos(10, 3, 200, seed=31)  # same start, spread in the middle (see conftest)
+    promp = ProMP.fit(demos, 12)
+    limits = ImpedanceLimits(stiffness_max=20.0, stiffness_min=1.0, inertia=0.01, damping_ratio=0.7)
+    g = promp.gains(101, limits)
+    std = promp.std_trajectory(101)
+    assert g.stiffness.shape == (101, 3) and g.damping.shape == (101, 3)
+    for j in range(3):
+        tight, loose = np.argmin(std[:, j]), np.argmax(std[:, j])
+        assert g.stiffness[tight, j] > 2 * g.stiffness[loose, j]
+    assert np.all((g.stiffness >= 1.0) & (g.stiffness <= 20.0))
+    # Stiffness never rises where the variance does (monotone law).
+    order = np.argsort(std[:, 0])
+    assert np.all(np.diff(g.stiffness[order, 0]) <= 1e-12)
+    assert np.allclose(g.damping, 2 * 0.7 * np.sqrt(g.stiffness * 0.01))
+
+
+def test_gains_respect_actuator_limits_per_joint(promp):
+    std = promp.std_trajectory(101)
+    limits = ImpedanceLimits(stiffness_max=[5.0, 50.0, 500.0], stiffness_min=0.5,
+                             torque_max=[0.05, 0.5, 5.0], damping_max=0.2, n_std=2.0)
+    g = promp.gains(101, limits)
+    assert np.all(g.stiffness <= np.array([5.0, 50.0, 500.0]))
+    assert np.all(g.stiffness * 2.0 * std <= np.array([0.05, 0.5, 5.0]) * (1 + 1e-12))
+    assert np.all(g.damping <= 0.2)
+    with pytest.raises(ValueError, match="stiffness_max"):
+        promp.gains(10, ImpedanceLimits(stiffness_max=[1.0, 2.0]))
+    with pytest.raises(ValueError, match="exceed"):
+        promp.gains(10, ImpedanceLimits(stiffness_min=20.0, stiffness_max=10.0))
+    with pytest.raises(ValueError, match="torque_max"):
+        promp.gains(10, ImpedanceLimits(torque_max=np.nan))
+
+
+def test_save_load_round_trip(promp, tmp_path):
+    path = save(promp, tmp_path / "model.npz")
+    back = load(path)
+    assert np.array_equal(back.weight_mean, promp.weight_mean)
+    assert np.array_equal(back.weight_cov, promp.weight_cov)
+    assert back.noise_var == promp.noise_var and back.basis == promp.basis
+    assert back.joint_names == ["thumb", "index", "middle"]
+    assert back.fit_report == promp.fit_report
+    assert [p.name for p in tmp_path.iterdir()] == ["model.npz"]  # no temporary left behind
+    em = ProMP.fit(make_demos(4, 2, 80, seed=32), 6, method="em", max_iter=5)
+    assert load(save(em, tmp_path / "em.npz")).fit_report == em.fit_report
+
+
+def test_corrupt_or_foreign_files_are_rejected(promp, tmp_path):
+    good = save(promp, tmp_path / "good.npz")
+    (tmp_path / "garbage.npz").write_bytes(b"\x00\x17not a zip at all")
+    with pytest.raises(ValueError, match="not a readable NPZ"):
+        load(tmp_path / "garbage.npz")
+    (tmp_path / "cut.npz").write_bytes(good.read_bytes()[:300])
+    with pytest.raises(ValueError):
+        load(tmp_path / "cut.npz")
+    with np.load(good) as npz:
+        fields = {k: npz[k] for k in npz.files}
+
+    def variant(name, **changes):
+        data = dict(fields, **changes)
+        for key in [k for k, v in changes.items() if v is None]:
+            del data[key]
+        np.savez(tmp_path / name, **data)
+        return tmp_path / name
+
+    cov = fields["weight_cov"].copy()
+    cov[0, 1] += 1.0
+    cases = {
+        "foreign": dict(format=np.array("something.else")),
+        "future": dict(version=np.array(99)),
+        "missing": dict(weight_cov=None),
+        "asymmetric": dict(weight_cov=cov),
+        "indefinite": dict(weight_cov=-np.eye(cov.shape[0])),
+        "nan": dict(weight_mean=np.full_like(fields["weight_mean"], np.nan)),
+        "shape": dict(weight_mean=fields["weight_mean"][:-1]),
+        "meta": dict(metadata=np.array("{not json")),
+    }
+    for name, change in cases.items():
+        with pytest.raises(ValueError):
+            load(variant(name + ".npz", **change))
+    with pytest.raises(FileNotFoundError):
+        load(tmp_path / "absent.npz")
+
+
+def test_plot_writes_a_png(promp, tmp_path):
+    demos = make_demos(8, 3, 200, seed=30)
+    fig = plot_promp(promp, demos, joints=[0, 2], path=tmp_path / "fig.png", duration=15.0)
+    assert (tmp_path / "fig.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len(fig.axes) == 2 and fig.axes[0].get_title() == "thumb"
+    with pytest.raises(ValueError, match="joints"):
+        plot_promp(promp, demos, joints=[3])
+    with pytest.raises(ValueError, match="demonstration 0"):
+        plot_promp(promp, [demos[0][:, :2]])
