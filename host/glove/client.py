@@ -56,7 +56,17 @@ KNOWN_BOARDS: dict[tuple[int, int], str] = {
 _EXPECT = {"M": "OK M", "S": "OK S", "X": "OK X", "I": "INFO", "Q": "STATUS", "R": "OK R",
            "T": "OK T", "D": "OK D", "E": "OK E"}
 
+# Frames flowing this long after opening with no BOOT banner: the device did not reset on open.
+_NO_RESET_S = 0.3
+
 _DISCONNECTED = object()  # put in the reply queue to wake a waiting command
+
+
+def _banner_cut(line: str) -> str:
+    """A reset can cut the line being sent; the new banner then follows the fragment on one line
+    ("STATUS fraBOOT glove ..."). Keep the banner: it is the one line a client must not miss."""
+    i = line.find("BOOT ")
+    return line[i:] if i > 0 else line
 
 
 @dataclass
@@ -481,6 +491,7 @@ class GloveClient:
         boot_at = 0.0
         asked = False
         nbytes = frames_seen = 0
+        first_frame_at = 0.0
         other: list[str] = []
         while True:
             now = time.monotonic()
@@ -497,8 +508,11 @@ class GloveClient:
                 continue
             nbytes += len(data)
             out = dec.feed(data)
+            if len(out) and not frames_seen:
+                first_frame_at = time.monotonic()
             frames_seen += len(out)
             for line, k in zip(out.lines, out.line_at):
+                line = _banner_cut(line)
                 word = line.split()[0]
                 if word == "BOOT":
                     try:
@@ -520,8 +534,11 @@ class GloveClient:
                 else:
                     other.append(line)
             now = time.monotonic()
-            if not asked and ((boot is None and frames_seen >= 2) or (boot is not None and now - boot_at > 0.5)):
-                # Frames but no banner: the device was running already (no reset on open).
+            if not asked and ((boot is None and frames_seen and now - first_frame_at > _NO_RESET_S)
+                              or (boot is not None and now - boot_at > 0.5)):
+                # Frames keep coming but no banner: the device was running already and did not
+                # reset on open (a network bridge, DTR disabled). Frames that stop within a few
+                # ms were only the tail of the stream before the reset.
                 ser.write(protocol.encode_info())
                 asked, deadline = True, now + 1.0
         if frames_seen:
@@ -618,6 +635,7 @@ class GloveClient:
     def _process(self, out: Frames) -> None:
         start = 0
         for line, k in zip(out.lines, out.line_at):
+            line = _banner_cut(line)
             word = line.split()[0]
             if word == "BOOT":
                 self._deliver(out, start, k)

@@ -260,6 +260,21 @@ def test_close_ends_iterators(fake_glove):
 
     t = threading.Thread(target=consume, daemon=True)
     t.start()
-    c.read(10, timeout=5)
+    c.subscribe().read(10, timeout=5)  # the consumer thread has the default reader
     c.close()
     assert done.wait(5)
+
+
+def test_banner_after_a_cut_line_is_found(fake_glove):
+    g = fake_glove()
+    events: queue.Queue = queue.Queue()
+    with GloveClient(g.path, FAST, on_event=lambda k, m: events.put(k)) as c:
+        c.read(10, timeout=5)
+        with g._lock:
+            g.seq = 0
+            g._t0 = __import__("time").monotonic()
+            g._sent = 0
+            import os
+            os.write(g.master, b"STATUS fraBOOT glove fw=1.0.0 proto=1 reset=BROWNOUT\n" + g.info_line().encode() + b"\n")
+        assert events.get(timeout=5) == "reset"
+        assert c.boot.reset_cause == ("BROWNOUT",)
