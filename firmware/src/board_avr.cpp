@@ -290,7 +290,12 @@ void board_idle(bool (*has_work)(void)) {
 
 void board_init(void) {
   cli();
-  board_pwm_init(); /* first: motors off */
+  /* INT4 and INT5 share PE4 and PE5 with motors 0 and 1. They stay masked (EIMSK = 0), but their
+   * reset sense mode is "low level", and an emulator that models level triggering (simavr polls a
+   * low level-triggered pin on every CPU cycle, masked or not) would crawl while those motors are off.
+   * Edge mode costs nothing on the hardware. Set before the pins are driven low. */
+  EICRB = _BV(ISC41) | _BV(ISC40) | _BV(ISC51) | _BV(ISC50);
+  board_pwm_init(); /* motors off */
   board_adc_init();
   board_uart_init();
   /* Timer1 is started by app_init() through board_timer_start(). */
