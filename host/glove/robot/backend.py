@@ -206,11 +206,14 @@ class MujocoBackend(RobotBackend):
     def solve_wrist_ik(self, pos: np.ndarray, quat: np.ndarray | None, site: str = WRIST_SITE) -> IkResult:
         if site not in self._ik:
             raise ValueError(f"IK is available for the sites {list(self._ik)}, not {site!r}")
-        # Warm start from the previous solution for this site: at 200 Hz consecutive targets are
-        # close, so a few iterations suffice, and the solution does not jump between IK branches.
+        # The first target is solved fully from the measured joints; later ones take one DLS step
+        # from the previous solution (at 200 Hz consecutive targets are millimetres apart), which
+        # is cheap and never jumps between IK branches.
         ik = self._ik[site]
         if site in self._last_ik:
-            result = ik.solve(pos, quat, self._last_ik[site], ik.config.stream_iterations)
+            result = ik.track(pos, quat, self._last_ik[site])
+            if result.position_error > 0.03:   # a jump, not a stream: solve it properly
+                result = ik.solve(pos, quat, self._last_ik[site])
         else:
             result = ik.solve(pos, quat, self.data.qpos[self._qadr[: len(ARM_JOINTS)]])
         self._last_ik[site] = result.q

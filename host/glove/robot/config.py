@@ -78,7 +78,7 @@ class SceneConfig:
     robot: str = "iCubDarmstadt01"
     hand: str = "left_hand_mk3"
     control_hz: float = 200.0
-    timestep: float = 0.0025
+    timestep: float = 0.005
     gains: ImpedanceGains = field(default_factory=ImpedanceGains)
     cup: CupGeometry = field(default_factory=CupGeometry)
     # The robot's root link (pelvis) height; the torso is fixed there.

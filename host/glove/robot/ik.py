@@ -28,7 +28,6 @@ class IkConfig:
     damping: float = 0.02
     rotation_weight: float = 0.1
     max_iterations: int = 100
-    stream_iterations: int = 3    # per control tick when following a moving target (warm-started)
     position_tolerance: float = 2e-4
     rotation_tolerance: float = 5e-3
     max_step: float = 0.25        # rad per iteration, per joint
@@ -144,3 +143,29 @@ class ArmIK:
                 need_jacobian = False
         converged = perr < cfg.position_tolerance and rerr < cfg.rotation_tolerance
         return IkResult(q, perr, rerr, iterations, converged)
+
+    def track(self, target_pos: np.ndarray, target_quat: np.ndarray | None, q: np.ndarray) -> IkResult:
+        """One damped least-squares step from q towards the target: streaming IK at 200 Hz.
+
+        A teleoperated or scripted wrist target moves at most a few millimetres per control tick,
+        so one step from the previous solution keeps up with it (resolved-rate control); the
+        reported errors are those at q, before the step. Use `solve` for a distant target.
+        """
+        cfg = self.config
+        target_pos = np.asarray(target_pos, float)
+        target_quat = None if target_quat is None else np.asarray(target_quat, float)
+        q = np.clip(np.asarray(q, float), self.lower, self.upper)
+        rows = 3 if target_quat is None else 6
+        err = np.empty(rows)
+        perr, rerr = self._error(q, target_pos, target_quat, err)
+        converged = perr < cfg.position_tolerance and rerr < cfg.rotation_tolerance
+        mujoco.mj_jacSite(self.model, self.data, self._jacp, self._jacr, self.site_id)
+        jac = self._jacp[:, self.dof_adr]
+        if rows == 6:
+            jac = np.vstack([jac, cfg.rotation_weight * self._jacr[:, self.dof_adr]])
+        jjt = jac @ jac.T
+        jjt.flat[:: rows + 1] += cfg.damping ** 2
+        pinv = jac.T @ np.linalg.inv(jjt)
+        pull = cfg.nullspace_gain * (self.rest - q)
+        dq = np.clip(pinv @ (err - jac @ pull) + pull, -cfg.max_step, cfg.max_step)
+        return IkResult(np.minimum(np.maximum(q + dq, self.lower), self.upper), perr, rerr, 1, converged)

@@ -113,6 +113,22 @@ def _style_robot_geoms(spec: mujoco.MjSpec, hand_links: set[str]) -> None:
                 g.rgba = arm_white
 
 
+def _tidy_meshes(spec: mujoco.MjSpec, max_hull_vertices: int = 32) -> None:
+    """Drop meshes no geom uses (the legs', the mitten's); coarsen the collision hulls.
+
+    MuJoCo collides a mesh as its convex hull; the finger STLs give hulls of a few hundred
+    vertices, whose cost dominates the contact computation, while 32 vertices keep the shape of a
+    phalanx within a fraction of a millimetre where it touches a cup.
+    """
+    used = {g.meshname: g for g in spec.geoms if g.type == mujoco.mjtGeom.mjGEOM_MESH}
+    for mesh in list(spec.meshes):
+        geom = used.get(mesh.name)
+        if geom is None:
+            spec.delete(mesh)
+        elif geom.contype or geom.conaffinity:
+            mesh.maxhullvert = max_hull_vertices
+
+
 def _mesh_inertias(hand: mujoco.MjSpec) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """Inertia of each hand link computed from its collision mesh, with the URDF's link mass.
 
@@ -194,8 +210,20 @@ def _add_cup(spec: mujoco.MjSpec, name: str, xy: tuple[float, float], z: float,
             quat=_quat_mul(q_yaw, q_lean), **common)
 
 
+def _look_at(eye, target) -> list[float]:
+    """Camera `xyaxes` for a camera at `eye` looking at `target`, with the world z up."""
+    forward = np.asarray(target, float) - np.asarray(eye, float)
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, [0, 0, 1])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    return [*right, *up]
+
+
 def _add_world(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     wb = spec.worldbody
+    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+                     rgb1=[0.55, 0.62, 0.7], rgb2=[0.12, 0.14, 0.18], width=256, height=256)
     spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
                      rgb1=[0.32, 0.34, 0.37], rgb2=[0.27, 0.29, 0.32], width=256, height=256)
     spec.add_material(name="floor", textures=["", "grid"], texrepeat=[8, 8], reflectance=0.05)
@@ -216,8 +244,9 @@ def _add_world(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
                  diffuse=[0.7, 0.7, 0.7], specular=[0.1, 0.1, 0.1], castshadow=True)
     wb.add_light(name="fill", pos=[1.2, -0.8, 1.8], dir=[-0.6, 0.4, -0.7], diffuse=[0.35, 0.35, 0.35],
                  castshadow=False)
-    wb.add_camera(name="overview", pos=[1.05, -0.75, 1.35], xyaxes=[0.6, 0.8, 0, -0.37, 0.28, 0.89])
-    wb.add_camera(name="table", pos=[0.62, -0.22, 0.98], xyaxes=[0.55, 0.83, 0, -0.4, 0.27, 0.88])
+    task = np.array([0.33, 0.16, 0.79])  # between the cups, a little above the table
+    wb.add_camera(name="overview", pos=[1.15, -0.55, 1.3], xyaxes=_look_at([1.15, -0.55, 1.3], [0.15, 0.08, 0.82]))
+    wb.add_camera(name="table", pos=[0.72, 0.5, 1.02], xyaxes=_look_at([0.72, 0.5, 1.02], task))
     tz = cfg.table_height + 0.0005
     _add_cup(spec, CUP_NAMES[0], cfg.cup_a_xy, tz, cfg.cup, [0.85, 0.18, 0.15, 1])
     _add_cup(spec, CUP_NAMES[1], cfg.cup_b_xy, tz, cfg.cup, [0.15, 0.35, 0.85, 1])
@@ -269,6 +298,7 @@ def build_spec(cfg: SceneConfig = SceneConfig()) -> mujoco.MjSpec:
         body.ipos, body.inertia, body.iquat = inertias[name]
         body.fullinertia = [np.nan] * 6
     _style_robot_geoms(spec, hand_links)
+    _tidy_meshes(spec)
     for body in _subtree(root):
         body.gravcomp = 1.0
     _add_world(spec, cfg)
@@ -285,7 +315,7 @@ def build_spec(cfg: SceneConfig = SceneConfig()) -> mujoco.MjSpec:
     spec.compiler.fusestatic = True
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
-    spec.visual.quality.shadowsize = 4096
+    spec.visual.quality.shadowsize = 2048
     return spec
 
 

@@ -26,7 +26,7 @@ GLOVE_MOTORS = ("thumb", "index", "middle", "ring", "little")
 class TouchFeedback:
     """Configuration of the force -> PWM map (see the module docstring)."""
 
-    gain: float = 100.0          # PWM per newton
+    gain: float = 60.0           # PWM per newton: a firm grasp (3-4 N per fingertip) nears full duty
     threshold: float = 0.05      # N
     pwm_start: float = 0.0
     pwm_max: int = 255

@@ -105,3 +105,15 @@ def test_the_15_second_task_is_stable(stacking_run):
     assert np.all(np.isfinite(robot.data.qpos)) and np.all(np.isfinite(robot.data.qvel))
     # the cups never fell off the table or flew away
     assert np.all(trace["cup_a_z"] > -0.01) and np.all(trace["cup_a_z"] < 0.2)
+
+
+def test_scripted_stacking_also_works_at_a_finer_timestep():
+    """The default 5 ms step is a speed choice; contacts resolved at 2.5 ms give the same outcome."""
+    from glove.robot.backend import MujocoBackend
+    from glove.robot.config import SceneConfig
+    from glove.robot.task import scripted_stack
+    robot = MujocoBackend(SceneConfig(timestep=0.0025))
+    assert robot.config.substeps == 2
+    result = scripted_stack(robot)
+    assert result.lifted and result.success
+    assert robot.warnings() == {}
