@@ -116,9 +116,17 @@ static void board_pwm_init(void) {
  * period's completed chunks); the main loop changes them only with interrupts off. */
 static volatile uint32_t board_period;
 static volatile uint32_t board_counted;
+static volatile uint8_t board_chunked; /* the period is longer than one count of the timer */
 
 static void board_timer_load(void) {
   OCR1A = (uint16_t)(sampler_chunk_ticks(board_period - board_counted) - 1);
+}
+
+static void board_timer_set_period(uint32_t ticks) {
+  board_period = ticks;
+  board_counted = 0;
+  board_chunked = ticks > CONFIG_TIMER_MAX_CHUNK;
+  board_timer_load();
 }
 
 void board_timer_start(uint32_t ticks) {
@@ -126,9 +134,7 @@ void board_timer_start(uint32_t ticks) {
   TCCR1B = 0; /* stop */
   TCCR1A = 0;
   TCNT1 = 0;
-  board_period = ticks;
-  board_counted = 0;
-  board_timer_load();
+  board_timer_set_period(ticks);
   TIFR1 = _BV(OCF1A);
   TIMSK1 = _BV(OCIE1A);
   TCCR1B = _BV(WGM12) | _BV(CS11);
@@ -146,18 +152,20 @@ uint32_t board_timer_restart(uint32_t ticks) {
     TIFR1 = _BV(OCF1A);
   }
   TCNT1 = 0;
-  board_period = ticks;
-  board_counted = 0;
-  board_timer_load();
+  board_timer_set_period(ticks);
   board_irq_restore(s);
   return elapsed;
 }
 
 ISR(TIMER1_COMPA_vect) {
+  if (!board_chunked) {
+    sampler_on_tick(); /* every compare match is an instant: straight to the scan start */
+    return;
+  }
   uint32_t counted = board_counted + OCR1A + 1;
   if (counted >= board_period) {
     counted = 0;
-    sampler_on_tick(); /* starts the scan first thing: that is the jitter that matters */
+    sampler_on_tick();
   }
   board_counted = counted;
   board_timer_load();
@@ -167,26 +175,35 @@ ISR(TIMER1_COMPA_vect) {
  * Interrupt-driven single conversions, AVcc reference, clock 16 MHz / 128 = 125 kHz (the datasheet
  * wants 50..200 kHz for 10 bits). Each channel is converted CONFIG_ADC_CONVERSIONS_PER_CHANNEL times
  * right after the multiplexer switches to it, and only the last conversion is kept (see config.h).
+ *
+ * The ADC is switched off between scans and on again to start one: its clock prescaler is held in
+ * reset while ADEN is 0, so every scan's first conversion starts at the same phase of the ADC clock,
+ * a fixed delay after the timer interrupt. (Started with ADSC alone, a conversion waits for the next
+ * edge of the free-running ADC clock: up to 8 us of extra sampling jitter.) The first conversion after
+ * switching on takes 25 ADC clocks instead of 13; it is channel 0's discarded one, so a scan takes
+ * 1.14 ms, still well inside the shortest period (1.83 ms at 545 Hz). Off between scans also saves
+ * the ADC's current.
  * Shared with ADC_vect: board_conv (conversion index in the scan) and board_readings; the main loop
  * does not touch them (the scan is started from the timer ISR). */
 static volatile uint8_t board_conv;
 static volatile uint16_t board_readings[PROTOCOL_CHANNELS];
 
 #define BOARD_ADMUX_BASE _BV(REFS0) /* AVcc reference, right-adjusted */
+#define BOARD_ADCSRA_ON (_BV(ADEN) | _BV(ADIE) | _BV(ADPS2) | _BV(ADPS1) | _BV(ADPS0))
 #define BOARD_SCAN_CONVERSIONS (PROTOCOL_CHANNELS * CONFIG_ADC_CONVERSIONS_PER_CHANNEL)
 
 static void board_adc_init(void) {
   PRR0 &= (uint8_t)~_BV(PRADC);
   DIDR0 = 0x1F; /* ADC0..4: digital input buffers off (less noise, less current) */
-  ADCSRB = 0;   /* MUX5 = 0: channels 0..7; free running off */
+  ADCSRB = 0;   /* MUX5 = 0: channels 0..7; no auto trigger */
   ADMUX = BOARD_ADMUX_BASE;
-  ADCSRA = _BV(ADEN) | _BV(ADIE) | _BV(ADPS2) | _BV(ADPS1) | _BV(ADPS0);
+  ADCSRA = 0;   /* off until the first scan */
 }
 
 void board_adc_start_scan(void) {
   board_conv = 0;
   ADMUX = BOARD_ADMUX_BASE | 0;
-  ADCSRA |= _BV(ADSC) | _BV(ADIF);
+  ADCSRA = BOARD_ADCSRA_ON | _BV(ADSC) | _BV(ADIF); /* on, start; writing ADIF clears it */
 }
 
 ISR(ADC_vect) {
@@ -197,13 +214,14 @@ ISR(ADC_vect) {
   if (conv % CONFIG_ADC_CONVERSIONS_PER_CHANNEL == 0) board_readings[channel] = value;
   board_conv = conv;
   if (conv >= BOARD_SCAN_CONVERSIONS) {
+    ADCSRA = 0; /* off until the next scan (see above) */
     uint16_t copy[PROTOCOL_CHANNELS];
     for (uint8_t c = 0; c < PROTOCOL_CHANNELS; c++) copy[c] = board_readings[c];
     sampler_on_scan_done(copy);
     return;
   }
   ADMUX = BOARD_ADMUX_BASE | (uint8_t)(conv / CONFIG_ADC_CONVERSIONS_PER_CHANNEL);
-  ADCSRA |= _BV(ADSC);
+  ADCSRA = BOARD_ADCSRA_ON | _BV(ADSC);
 }
 
 /* ---- UART0 ------------------------------------------------------------------------------------

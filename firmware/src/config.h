@@ -17,8 +17,9 @@
  * thrown away: the flex dividers have a source impedance of 15..35 kOhm, above the 10 kOhm the
  * ATmega2560 datasheet asks for, so the sample-and-hold capacitor may not settle in the first
  * conversion's 1.5 ADC-clock sampling window. The second conversion of the same channel reads a
- * settled input. 5 channels x 2 x 13 ADC clocks at 125 kHz = 1.04 ms, well inside the 1.83 ms
- * period of the highest rate (545 Hz). */
+ * settled input. 5 channels x 2 conversions of 13 ADC clocks at 125 kHz, the first one 25 (the ADC
+ * is switched on for each scan, see board_avr.cpp) = 1.14 ms, well inside the 1.83 ms period of the
+ * highest rate (545 Hz). */
 #define CONFIG_ADC_CONVERSIONS_PER_CHANNEL 2
 
 /* Transmit ring: 256 bytes (255 usable) so that indices are single bytes, which the UDRE ISR and

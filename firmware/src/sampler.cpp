@@ -65,6 +65,13 @@ uint32_t sampler_period_ticks(void) {
 }
 
 void sampler_on_tick(void) {
+  /* Start the scan before any bookkeeping: the time from the timer's compare match to the start of
+   * the conversion is the scan start jitter, so nothing may come before it but the busy check. */
+  bool overrun = sampler_busy != 0;
+  if (!overrun) {
+    sampler_busy = 1;
+    board_adc_start_scan();
+  }
   uint32_t ticks = sampler_to_next;
   uint32_t us = sampler_last_us + (ticks >> 1);
   uint8_t half = (uint8_t)(sampler_last_half + (ticks & 1));
@@ -78,14 +85,13 @@ void sampler_on_tick(void) {
   uint16_t seq = sampler_next_seq;
   sampler_next_seq = (uint16_t)(seq + 1);
   sampler_frames = sampler_frames + 1;
-  if (sampler_busy) {
+  if (overrun) {
     sampler_overruns = sampler_overruns + 1;
     return;
   }
-  sampler_busy = 1;
+  /* The scan takes over 1 ms: these are in place long before sampler_on_scan_done() can run. */
   sampler_scan.seq = seq;
   sampler_scan.t_us = us;
-  board_adc_start_scan();
 }
 
 void sampler_on_scan_done(const uint16_t readings[PROTOCOL_CHANNELS]) {
