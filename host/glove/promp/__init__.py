@@ -12,7 +12,7 @@ Pure numpy/scipy: nothing here knows about the glove, serial ports or a simulato
 
 See docs/promp.md for the model, the estimators and the file format.
 """
-from .basis import GaussianBasis, movement_primitives_width, phase_grid, reproduction_phase
+from .basis import GaussianBasis, movement_primitives_width, phase_grid, reproduction_phase, resample
 from .gains import Gains, ImpedanceLimits, impedance_gains
 from .model import DEFAULT_PRIOR_STD, FitReport, ProMP, ViaPoint
 from .storage import load, save
@@ -20,7 +20,7 @@ from .storage import load, save
 __all__ = [
     "DEFAULT_PRIOR_STD", "FitReport", "Gains", "GaussianBasis", "ImpedanceLimits", "ProMP",
     "ViaPoint", "impedance_gains", "load", "movement_primitives_width", "phase_grid", "plot_promp",
-    "reproduction_phase", "save",
+    "reproduction_phase", "resample", "save",
 ]
 
 

@@ -46,7 +46,7 @@ def _example_demos(n_demos: int = 5, n_joints: int = 4, seed: int = 3) -> list[n
         close = 1.0 / (1.0 + np.exp(-(z - 0.45 - 0.05 * rng.standard_normal()) * 14.0))
         reach = np.sin(np.pi * z) * (0.35 + 0.12 * rng.standard_normal(n_joints))
         scale = np.linspace(0.6, 1.4, n_joints) * (1 + 0.08 * rng.standard_normal(n_joints))
-        demos.append(0.1 + scale * close + reach + 0.01 * rng.standard_normal((n, n_joints)))
+        demos.append(0.1 + scale * close + reach + 0.003 * rng.standard_normal((n, n_joints)))
     return demos
 
 

@@ -43,6 +43,19 @@ def reproduction_phase(duration: float = 15.0, rate: float = 200.0) -> np.ndarra
     return phase_grid(max(n, 2))
 
 
+def resample(demo: np.ndarray, n_steps: int) -> np.ndarray:
+    """A (T, D) demonstration linearly interpolated to n_steps samples over the same phase span.
+
+    Useful before EM when demonstrations have many different lengths: EM's cost per iteration
+    grows with the number of distinct lengths, not with their sizes.
+    """
+    y = np.asarray(demo, dtype=float)
+    if y.ndim != 2 or y.shape[0] < 2:
+        raise ValueError(f"a demonstration must be a (samples >= 2, joints) array, got shape {y.shape}")
+    src, dst = phase_grid(y.shape[0]), phase_grid(n_steps)
+    return np.stack([np.interp(dst, src, y[:, j]) for j in range(y.shape[1])], axis=1)
+
+
 @dataclass(frozen=True)
 class GaussianBasis:
     """K normalized Gaussians psi_k(z) = g_k(z) / sum_j g_j(z), g_k(z) = exp(-(z - c_k)^2 / (2 h)).
@@ -96,6 +109,10 @@ class GaussianBasis:
         np.square(g, out=g)
         np.subtract(np.square(nearest)[None, :], g, out=g)
         np.multiply(g, 0.5 / self.width, out=g)
+        # Far from a center the Gaussian would reach subnormal numbers (below 1e-308), which make
+        # every later product on them 10-100x slower. exp(-300) ~ 5e-131 is zero for any sum here
+        # yet keeps products of two or three basis values normal.
+        np.maximum(g, -300.0, out=g)
         np.exp(g, out=g)
         g /= g.sum(axis=0)[None, :]
         return g
@@ -133,36 +150,36 @@ class SampledBasis:
 
     def __init__(self, basis: GaussianBasis, phase: np.ndarray) -> None:
         self.phase = _check_phase(phase)
-        self.values = basis(self.phase)  # A, (n, K)
-        n, k = self.values.shape
-        self.gram = self.values.T @ self.values  # A^T A, (K, K)
+        vt = basis._transposed(self.phase)  # A^T, (K, n), C-contiguous
+        self.values = vt.T  # A, (n, K)
+        k, n = vt.shape
+        self.gram = vt @ vt.T  # A^T A, (K, K)
         self._blocks: np.ndarray | None = None
         block = max(16, (2 * n) // k)  # few large blocks: each block is one small matrix product
         n_blocks = n // block
         if n_blocks >= 2 and k >= 8:
-            main = self.values[: n_blocks * block].reshape(n_blocks, block, k)
-            rowmax = main.max(axis=2, keepdims=True)
-            active = (main > _NEGLIGIBLE * rowmax).any(axis=1)  # (n_blocks, K)
+            n_main = n_blocks * block
+            main = vt[:, :n_main].reshape(k, n_blocks, block)
+            significant = vt[:, :n_main] > _NEGLIGIBLE * vt[:, :n_main].max(axis=0)
+            active = significant.reshape(k, n_blocks, block).any(axis=2).T  # (n_blocks, K)
             lo = active.argmax(axis=1)
             hi = k - active[:, ::-1].argmax(axis=1)
             width = int((hi - lo).max())
             if width <= 0.75 * k:
                 lo = np.minimum(lo, k - width)
+                self._blocks = np.stack([main[lo[b]:lo[b] + width, b, :] for b in range(n_blocks)])
                 cols = lo[:, None] + np.arange(width)[None, :]  # (n_blocks, width)
-                self._blocks = np.ascontiguousarray(
-                    np.take_along_axis(main, cols[:, None, :], axis=2).transpose(0, 2, 1))
                 scatter = np.zeros((k, n_blocks * width))
                 scatter[cols.ravel(), np.arange(n_blocks * width)] = 1.0
                 self._scatter = scatter
-                self._block = block
-                self._n_main = n_blocks * block
-                self._tail_t = np.ascontiguousarray(self.values[self._n_main:].T)
+                self._n_main = n_main
+                self._tail_t = np.ascontiguousarray(vt[:, n_main:])
 
     def project(self, y: np.ndarray) -> np.ndarray:
         """A^T y for y of shape (n, D) or a stack (N, n, D): the regression's right-hand side."""
         if self._blocks is None:
             return np.matmul(self.values.T, y)
-        nb, width, block = self._blocks.shape
+        nb, width, block = self._blocks.shape  # blocks: (n_blocks, width, block) slices of A^T
         lead = y.shape[:-2]
         d = y.shape[-1]
         main = y[..., : self._n_main, :].reshape(*lead, nb, block, d)

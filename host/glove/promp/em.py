@@ -103,7 +103,9 @@ def spd_inverse(a: np.ndarray) -> tuple[np.ndarray, float]:
     inv, info = lapack.dpotri(chol, lower=1)
     if info != 0:
         raise np.linalg.LinAlgError("matrix is singular")
-    inv = np.tril(inv) + np.tril(inv, -1).T
+    # dpotri fills the lower triangle; the upper one is still the zeros `clean` left in chol.
+    inv += inv.T
+    inv[np.diag_indices_from(inv)] *= 0.5
     return inv, 2.0 * float(np.sum(np.log(np.diag(chol))))
 
 

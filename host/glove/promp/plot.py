@@ -34,7 +34,7 @@ def plot_promp(promp: ProMP, demos: Sequence[np.ndarray] = (), joints: Sequence[
     z = phase_grid(n_steps)
     scale = 1.0 if duration is None else float(duration)
     mean, std = promp.mean_trajectory(z), promp.std_trajectory(z)
-    cols = min(3, len(joints))
+    cols = min(3, int(np.ceil(np.sqrt(len(joints)))))
     rows = -(-len(joints) // cols)
     fig = Figure(figsize=(4.2 * cols, 2.8 * rows), layout="constrained")
     FigureCanvasAgg(fig)

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from movement_primitives.promp import ProMP as ReferenceProMP
 
-from glove.promp import GaussianBasis, movement_primitives_width, phase_grid, reproduction_phase
+from glove.promp import GaussianBasis, movement_primitives_width, phase_grid, reproduction_phase, resample
 from glove.promp.basis import SampledBasis
 
 
@@ -67,3 +67,15 @@ def test_reproduction_phase_has_the_requested_rate():
         reproduction_phase(-1.0)
     with pytest.raises(ValueError):
         phase_grid(1)
+
+
+def test_resample_keeps_the_trajectory_over_phase():
+    z = phase_grid(301)
+    demo = np.stack([np.sin(3 * z), z**2], axis=1)
+    out = resample(demo, 1001)
+    assert out.shape == (1001, 2)
+    zz = phase_grid(1001)
+    assert np.abs(out - np.stack([np.sin(3 * zz), zz**2], axis=1)).max() < 1e-4
+    assert np.array_equal(resample(demo, 301), demo)
+    with pytest.raises(ValueError):
+        resample(demo[:1], 10)
