@@ -23,7 +23,7 @@ import numpy as np
 from glove.robot.backend import MujocoBackend
 from glove.robot.config import SceneConfig
 from glove.robot.scene import WRIST_SITE
-from glove.robot.task import ScriptedStacker, scripted_stack
+from glove.robot.task import StackingOperator, apply_command, scripted_stack
 
 
 def _timed(fn) -> tuple[float, float]:
@@ -44,9 +44,13 @@ def bench(config: SceneConfig, seconds: float) -> dict[str, float]:
 
     # grasping: pick the cup up (not timed), then carry it along a circle under 200 Hz IK
     robot.reset()
-    stacker = ScriptedStacker(robot, cup=config.cup)
-    lifted, _ = stacker.grasp()
-    if not lifted:
+    operator = StackingOperator(robot, cup=config.cup)
+    for cmd in operator.commands():
+        if cmd.phase == "carry":       # the cup is up in the hand
+            break
+        apply_command(robot, cmd)
+        robot.step()
+    if not operator.lifted:
         raise RuntimeError("benchmark setup failed: the scripted grasp did not lift the cup")
     centre, quat = robot.site_pose(WRIST_SITE)
     ticks = int(round(seconds / config.control_period))
@@ -77,10 +81,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m glove.robot.bench", description=__doc__.split("\n\n")[0])
     parser.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per timed phase (default 5)")
     parser.add_argument("--timesteps", type=float, nargs="+", default=None,
-                        help="physics timesteps to compare in s (default: the configured one, then 5 ms and 1 ms)")
+                        help="physics timesteps to compare in s (default: the configured one, 2.5 ms and 1 ms)")
     args = parser.parse_args(argv)
     default = SceneConfig()
-    steps = args.timesteps or [default.timestep, 0.005, 0.001]
+    steps = args.timesteps or list(dict.fromkeys([default.timestep, 0.0025, 0.001]))
     print(f"iCub cup-stacking scene, control {default.control_hz:.0f} Hz, {args.seconds:.1f} s per phase; "
           "real-time factor = simulated s / elapsed s (wall | CPU)")
     print(f"{'timestep':>9} {'baseline':>15} {'grasping':>15} {'vs base':>8} {'full task':>15} {'stacked':>8}")

@@ -70,6 +70,23 @@ class ArmIK:
         mujoco.mju_mat2Quat(quat, self.data.site_xmat[self.site_id])
         return self.data.site_xpos[self.site_id].copy(), quat
 
+    def _step(self, jac: np.ndarray, err: np.ndarray, q: np.ndarray, damping: float) -> np.ndarray:
+        """The damped least-squares step plus a null-space pull towards the rest posture.
+
+        dq = J+ e + (I - J+ J) p = J+ (e - J p) + p with J+ = J^T (J J^T + lambda^2 I)^-1, solved by
+        a Cholesky factorisation of the small (3x3 or 6x6) damped matrix.
+        """
+        cfg = self.config
+        jjt = jac @ jac.T
+        jjt.flat[:: jjt.shape[0] + 1] += damping ** 2
+        pull = cfg.nullspace_gain * (self.rest - q)
+        rhs = err - jac @ pull
+        y = np.empty_like(rhs)
+        mujoco.mju_cholFactor(jjt, 0.0)
+        mujoco.mju_cholSolve(y, jjt, rhs)
+        dq = jac.T @ y + pull
+        return np.clip(dq, -cfg.max_step, cfg.max_step, out=dq)
+
     def _error(self, q: np.ndarray, target_pos: np.ndarray, target_quat: np.ndarray | None,
                err: np.ndarray) -> tuple[float, float]:
         """Fill err with the weighted task error at q; return (position, rotation) error norms."""
@@ -117,13 +134,7 @@ class ArmIK:
                 jac[:3] = self._jacp[:, self.dof_adr]
                 if rows == 6:
                     jac[3:] = w * self._jacr[:, self.dof_adr]
-            jjt = jac @ jac.T
-            jjt.flat[:: rows + 1] += lam ** 2
-            pinv = jac.T @ np.linalg.inv(jjt)          # damped pseudo-inverse, 7 x (3 or 6)
-            # Task step plus a null-space pull towards the rest posture (no first-order task effect).
-            pull = cfg.nullspace_gain * (self.rest - q)
-            dq = pinv @ (err - jac @ pull) + pull
-            np.clip(dq, -cfg.max_step, cfg.max_step, out=dq)
+            dq = self._step(jac, err, q, lam)
             trial = np.minimum(np.maximum(q + dq, self.lower), self.upper)
             t_perr, t_rerr = self._error(trial, target_pos, target_quat, trial_err)
             t_score = t_perr + w * t_rerr
@@ -163,9 +174,5 @@ class ArmIK:
         jac = self._jacp[:, self.dof_adr]
         if rows == 6:
             jac = np.vstack([jac, cfg.rotation_weight * self._jacr[:, self.dof_adr]])
-        jjt = jac @ jac.T
-        jjt.flat[:: rows + 1] += cfg.damping ** 2
-        pinv = jac.T @ np.linalg.inv(jjt)
-        pull = cfg.nullspace_gain * (self.rest - q)
-        dq = np.clip(pinv @ (err - jac @ pull) + pull, -cfg.max_step, cfg.max_step)
+        dq = self._step(jac, err, q, cfg.damping)
         return IkResult(np.minimum(np.maximum(q + dq, self.lower), self.upper), perr, rerr, 1, converged)

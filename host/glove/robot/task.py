@@ -4,14 +4,13 @@ The success check is what every run is judged by (teleoperated, scripted, or rep
 ProMP): the moved cup rests nested in the other, upright, for at least a second.
 
 The scripted task is a reference demonstration and a regression test of the whole robot stack
-(IK, impedance control, contacts, the glove->hand profile): a sequence of wrist-pose waypoints,
-followed at 200 Hz by IK, with the hand closed through the same profile teleoperation uses.
-It re-plans from the measured cup pose before placing, since a grasped cup may sit a centimetre
-off in the hand.
+(IK, impedance control, contacts, the glove->hand profile): a `StackingOperator` emits, every
+200 Hz tick, a wrist-pose target along straight-line waypoints and a flexion per glove finger,
+exactly what a teleoperating person produces, and `scripted_stack` applies them to a backend.
 """
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -121,6 +120,16 @@ class StackResult:
     time: float             # s of robot time the script took
 
 
+@dataclass(frozen=True)
+class OperatorCommand:
+    """What an operator asks for at one control tick: a wrist pose and a flexion per glove finger."""
+
+    wrist_pos: np.ndarray     # (3,) m, WRIST_SITE target
+    wrist_quat: np.ndarray    # (4,) w x y z
+    flexion: np.ndarray       # (5,) in [0, 1], glove channel order (thumb .. little)
+    phase: str                # "approach", "descend", "close", "lift", "carry", "lower", "release", "withdraw"
+
+
 def _rot(quat: np.ndarray) -> np.ndarray:
     w, x, y, z = quat
     return np.array([
@@ -130,108 +139,124 @@ def _rot(quat: np.ndarray) -> np.ndarray:
     ])
 
 
-class ScriptedStacker:
-    """Runs a StackPlan on any RobotBackend. `on_tick(robot)` is called after every control step."""
+class StackingOperator:
+    """A scripted operator for the cup stacking: one OperatorCommand per control tick.
+
+    It plays the part of the person in the glove: it looks at the scene through the backend (cup
+    and hand poses) and says where the wrist should go and how far each finger is bent. Whoever
+    iterates `commands()` applies each command and steps the robot once before asking for the next:
+    directly (`scripted_stack`), or through the emulated glove -- flexion -> flex-sensor voltages ->
+    firmware -> serial -> calibration -> profile -> joint targets -- for an end-to-end teleoperation
+    demo. It re-plans from the measured cup pose before placing, since a grasped cup may sit a
+    centimetre off in the hand.
+    """
 
     def __init__(self, robot: RobotBackend, plan: StackPlan = StackPlan(), cup: CupGeometry = CupGeometry(),
-                 on_tick: Tick | None = None):
-        self.robot, self.plan, self.cup, self.on_tick = robot, plan, cup, on_tick
+                 upper: str = "cup_a", lower: str = "cup_b"):
+        self.robot, self.plan, self.cup, self.upper, self.lower = robot, plan, cup, upper, lower
         self.quat = np.asarray(plan.palm_quat, float)
         self._offset = _rot(self.quat) @ (np.asarray(plan.grasp_point) - _WRIST_IN_PALM)
-        self._flexion = np.asarray(plan.open_flexion, float)
-
-    # primitives ---------------------------------------------------------------------------
-    def tick(self) -> None:
-        self.robot.step()
-        if self.on_tick is not None:
-            self.on_tick(self.robot)
+        self.flexion = np.asarray(plan.open_flexion, float)
+        self.wrist = robot.site_pose(WRIST_SITE)[0]
+        self.lifted = False
+        self.lift_height = 0.0
 
     def wrist_for(self, rim_centre: np.ndarray) -> np.ndarray:
         """Wrist target that puts the plan's grasp point at a cup-rim centre."""
         return np.asarray(rim_centre, float) - self._offset
 
-    def move_wrist(self, target: np.ndarray, duration: float) -> None:
-        """Minimum-jerk straight line of the wrist to `target`, IK at every control tick."""
-        start = self.robot.site_pose(WRIST_SITE)[0]
-        n = max(1, int(round(duration / self.robot.control_period)))
+    def _ticks(self, duration: float) -> int:
+        return max(1, int(round(duration / self.robot.control_period)))
+
+    def _command(self, phase: str) -> OperatorCommand:
+        return OperatorCommand(self.wrist.copy(), self.quat.copy(), self.flexion.copy(), phase)
+
+    def _move_wrist(self, target: np.ndarray, duration: float, phase: str) -> Iterator[OperatorCommand]:
+        """Minimum-jerk straight line of the wrist target from where it is now."""
+        start, n = self.wrist.copy(), self._ticks(duration)
         for i in range(1, n + 1):
             s = i / n
             s = s * s * s * (10 - 15 * s + 6 * s * s)
-            self.robot.set_wrist_target(start + s * (target - start), self.quat, WRIST_SITE)
-            self.tick()
+            self.wrist = start + s * (np.asarray(target, float) - start)
+            yield self._command(phase)
 
-    def move_hand(self, flexion: np.ndarray, duration: float) -> None:
-        """Close or open the hand through the glove profile, linearly in flexion."""
-        start, flexion = self._flexion, np.asarray(flexion, float)
-        n = max(1, int(round(duration / self.robot.control_period)))
+    def _move_hand(self, flexion: tuple[float, ...], duration: float, phase: str) -> Iterator[OperatorCommand]:
+        start, goal, n = self.flexion.copy(), np.asarray(flexion, float), self._ticks(duration)
         for i in range(1, n + 1):
-            self._flexion = start + (i / n) * (flexion - start)
-            self.robot.set_joint_targets(hand_targets(self._flexion), HAND_JOINTS)
-            self.tick()
+            self.flexion = start + (i / n) * (goal - start)
+            yield self._command(phase)
 
-    def hold(self, duration: float) -> None:
-        for _ in range(int(round(duration / self.robot.control_period))):
-            self.tick()
+    def _hold(self, duration: float, phase: str) -> Iterator[OperatorCommand]:
+        for _ in range(self._ticks(duration)):
+            yield self._command(phase)
 
-    # the task -----------------------------------------------------------------------------
-    def grasp(self, cup_name: str = "cup_a") -> tuple[bool, float]:
-        """Pick the cup up; returns (lifted, lift height in m)."""
-        p, cup = self.plan, self.cup
-        start = self.robot.object_pose(cup_name)[0]
+    def _cup_from_wrist(self) -> np.ndarray:
+        return self.robot.object_pose(self.upper)[0] - self.robot.site_pose(WRIST_SITE)[0]
+
+    def commands(self) -> Iterator[OperatorCommand]:
+        """The whole task; stops early (after the lift) if the cup was not picked up."""
+        p, cup, robot = self.plan, self.cup, self.robot
+        start = robot.object_pose(self.upper)[0]
         rim = start + [0, 0, cup.height]
-        self.move_hand(p.open_flexion, 0.2)
-        self.move_wrist(self.wrist_for(rim + [0, 0, p.approach_height]), p.move_time)
-        self.move_wrist(self.wrist_for(rim), p.move_time * 0.7)
-        self.move_hand(p.grasp_flexion, p.close_time)
-        # lift so the cup's bottom clears the other cup's rim
-        lift = cup.height + p.carry_clearance
-        self.move_wrist(self.robot.site_pose(WRIST_SITE)[0] + [0, 0, lift], p.move_time)
-        self.hold(p.settle_time)
-        height = float(self.robot.object_pose(cup_name)[0][2] - start[2])
-        return height > 0.8 * lift, height
+        yield from self._move_hand(p.open_flexion, 0.2, "approach")
+        yield from self._move_wrist(self.wrist_for(rim + [0, 0, p.approach_height]), p.move_time, "approach")
+        yield from self._move_wrist(self.wrist_for(rim), p.move_time * 0.7, "descend")
+        yield from self._move_hand(p.grasp_flexion, p.close_time, "close")
+        lift = cup.height + p.carry_clearance      # the cup's bottom clears the other cup's rim
+        yield from self._move_wrist(self.wrist + [0, 0, lift], p.move_time, "lift")
+        yield from self._hold(p.settle_time, "lift")
+        self.lift_height = float(robot.object_pose(self.upper)[0][2] - start[2])
+        self.lifted = self.lift_height > 0.8 * lift
+        if not self.lifted:
+            return
+        base = robot.object_pose(self.lower)[0]
+        over = base + [0, 0, cup.height + p.carry_clearance]
+        yield from self._move_wrist(over - self._cup_from_wrist(), p.move_time, "carry")
+        yield from self._hold(p.settle_time, "carry")
+        # correct the residual offset once more, then lower the cup in until nested
+        down = base + [0, 0, cup.nest_height + p.release_above_nest]
+        yield from self._move_wrist(down - self._cup_from_wrist(), p.move_time, "lower")
+        yield from self._hold(p.settle_time, "lower")
+        yield from self._move_hand(p.open_flexion, p.close_time * 0.6, "release")
+        yield from self._move_wrist(self.wrist + [0, 0, p.approach_height], p.move_time * 0.7, "withdraw")
 
-    def place(self, cup_name: str = "cup_a", onto: str = "cup_b") -> None:
-        """Carry the held cup over `onto`, lower it in until nested, let go and withdraw."""
-        p, cup = self.plan, self.cup
-        target_base = self.robot.object_pose(onto)[0]
-        # Re-plan from the measured cup pose: where the cup sits in the hand now.
-        held = self.robot.object_pose(cup_name)[0]
-        wrist = self.robot.site_pose(WRIST_SITE)[0]
-        cup_from_wrist = held - wrist
-        over = target_base + [0, 0, cup.height + p.carry_clearance]
-        self.move_wrist(over - cup_from_wrist, p.move_time)
-        self.hold(p.settle_time)
-        # correct the residual offset once more before going down
-        held = self.robot.object_pose(cup_name)[0]
-        wrist = self.robot.site_pose(WRIST_SITE)[0]
-        cup_from_wrist = held - wrist
-        down = target_base + [0, 0, cup.nest_height + p.release_above_nest]
-        self.move_wrist(down - cup_from_wrist, p.move_time)
-        self.hold(p.settle_time)
-        self.move_hand(p.open_flexion, p.close_time * 0.6)
-        self.move_wrist(self.robot.site_pose(WRIST_SITE)[0] + [0, 0, p.approach_height], p.move_time * 0.7)
 
-    def run(self, upper: str = "cup_a", lower: str = "cup_b",
-            criteria: StackingCriteria = StackingCriteria()) -> StackResult:
-        """Grasp `upper`, stack it into `lower`, then watch the success check (up to hold time + 2 s)."""
-        t0 = self.robot.time
-        lifted, height = self.grasp(upper)
-        check = StackingCheck(self.cup, upper, lower, criteria)
-        if lifted:
-            self.place(upper, lower)
-            for _ in range(int(round((criteria.hold_time + 2.0) / self.robot.control_period))):
-                self.tick()
-                if check.update(self.robot):
-                    break
-        return StackResult(lifted, height, check.success, check.held_for, self.robot.time - t0)
+# The name glove.demo knows this class by (it uses `wrist_for` to grasp exactly like the script).
+ScriptedStacker = StackingOperator
+
+
+def apply_command(robot: RobotBackend, cmd: OperatorCommand) -> None:
+    """Send one operator command straight to the robot: wrist by IK, hand through the glove profile."""
+    robot.set_wrist_target(cmd.wrist_pos, cmd.wrist_quat, WRIST_SITE)
+    robot.set_joint_targets(hand_targets(cmd.flexion), HAND_JOINTS)
 
 
 def scripted_stack(robot: RobotBackend, plan: StackPlan = StackPlan(), on_tick: Tick | None = None,
-                   cup: CupGeometry | None = None) -> StackResult:
-    """Pick up cup_a and stack it into cup_b; the one call a demo needs.
+                   cup: CupGeometry | None = None, criteria: StackingCriteria = StackingCriteria(),
+                   upper: str = "cup_a", lower: str = "cup_b") -> StackResult:
+    """Pick up `upper` and stack it into `lower`; the one call a demo needs.
 
-    `on_tick(robot)` runs after every 200 Hz control step (record frames or a demonstration there).
+    Each operator command goes straight to the robot (IK for the wrist, the glove profile for the
+    hand); `on_tick(robot)` runs after every 200 Hz control step (record frames or a demonstration
+    there). After the script, the success check watches for up to hold time + 2 s.
     """
     if cup is None:
         cup = getattr(getattr(robot, "config", None), "cup", CupGeometry())
-    return ScriptedStacker(robot, plan, cup, on_tick).run()
+    t0 = robot.time
+    operator = StackingOperator(robot, plan, cup, upper, lower)
+
+    def tick() -> None:
+        robot.step()
+        if on_tick is not None:
+            on_tick(robot)
+
+    for cmd in operator.commands():
+        apply_command(robot, cmd)
+        tick()
+    check = StackingCheck(cup, upper, lower, criteria)
+    if operator.lifted:
+        for _ in range(int(round((criteria.hold_time + 2.0) / robot.control_period))):
+            tick()
+            if check.update(robot):
+                break
+    return StackResult(operator.lifted, operator.lift_height, check.success, check.held_for, robot.time - t0)
