@@ -83,7 +83,7 @@ $$($(1)_OUT)/firmware.hex: $$($(1)_OUT)/firmware.elf
 -include $$($(1)_OBJ:.o=.d) $$($(1)_CORE_OBJ:.o=.d)
 endef
 
-.PHONY: firmware firmware-stall native-test FORCE_FW_FLAGS
+.PHONY: firmware firmware-stall firmware-hil native-test FORCE_FW_FLAGS
 FORCE_FW_FLAGS:
 
 $(eval $(call fw_variant,firmware,megaatmega2560))
@@ -105,6 +105,13 @@ firmware: $(firmware_OUT)/firmware.elf $(firmware_OUT)/firmware.hex
 
 firmware-stall: $(firmware-stall_OUT)/firmware.elf $(firmware-stall_OUT)/firmware.hex
 	$(call fw_report,$<,build/firmware-stall/firmware.elf (test-only stall variant))
+
+# The hardware-in-the-loop probe that tests/firmware/test_firmware_hil.py runs the ELFs in (simavr).
+FW_HIL := $(BUILD)/firmware-hil/firmware_hil
+firmware-hil: $(FW_HIL)
+$(FW_HIL): $(ROOT)/tests/firmware/hil/firmware_hil.c
+	@mkdir -p $(@D)
+	@gcc -std=gnu11 -O2 -Wall -Wextra -I/usr/include/simavr -o $@ $< -lsimavr -lelf
 
 # Native tests: CMake reads the same platformio.ini (env native) through platformio_env.py; each
 # test_* folder is a suite, ctest runs every test case and prints the count.
