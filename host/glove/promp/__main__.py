@@ -3,7 +3,7 @@
     python -m glove.promp fit demos.npz -o cups.promp.npz --n-basis 20
     python -m glove.promp info cups.promp.npz
     python -m glove.promp plot cups.promp.npz --demos demos.npz --joints 0 1 2 -o fig.png
-    python -m glove.promp example -o docs/images/promp_fig3.png
+    python -m glove.promp example -o docs/images/promp_fig3.png --gains-output docs/images/promp_gains.png
 
 A demonstrations file is an NPZ holding one (samples, joints) array per demonstration, taken in
 the order of their names (np.savez(path, *demos) writes arr_0, arr_1, ...); lengths may differ.
@@ -72,6 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--duration", type=float, help="x axis in seconds for a movement this long")
     p = sub.add_parser("example", help="fit synthetic demonstrations and plot them (the docs' figure)")
     p.add_argument("-o", "--output", required=True, help="PNG to write")
+    p.add_argument("--gains-output", help="also plot the variance-aware stiffness to this PNG")
     args = parser.parse_args(argv)
 
     try:
@@ -106,6 +107,15 @@ def main(argv: list[str] | None = None) -> int:
             plot_promp(promp, demos, None, args.output, duration=15.0,
                        title=f"ProMP from {len(demos)} demonstrations of different lengths (K = 20)")
             print(f"wrote {args.output}")
+            if args.gains_output:
+                from .gains import ImpedanceLimits
+                from .plot import plot_gains
+                limits = ImpedanceLimits(stiffness_max=10.0, stiffness_min=0.5, torque_max=2.0)
+                gains = promp.gains(601, limits)
+                plot_gains(promp, gains, None, args.gains_output, duration=15.0,
+                           title="Variance-aware stiffness: stiff where the demonstrations agree "
+                                 "(k_max 10, k_min 0.5, torque limit 2 at 2 std)")
+                print(f"wrote {args.gains_output}")
     except (ValueError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1

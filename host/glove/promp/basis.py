@@ -148,16 +148,18 @@ class SampledBasis:
     fewer operations than the dense product, identical to it in double precision.
     """
 
-    def __init__(self, basis: GaussianBasis, phase: np.ndarray) -> None:
+    def __init__(self, basis: GaussianBasis, phase: np.ndarray, banded: bool = True) -> None:
+        """`banded=False` skips setting up the banded product: worth it only for several demos."""
         self.phase = _check_phase(phase)
         vt = basis._transposed(self.phase)  # A^T, (K, n), C-contiguous
         self.values = vt.T  # A, (n, K)
+        self._vt = vt
         k, n = vt.shape
         self.gram = vt @ vt.T  # A^T A, (K, K)
         self._blocks: np.ndarray | None = None
         block = max(16, (2 * n) // k)  # few large blocks: each block is one small matrix product
         n_blocks = n // block
-        if n_blocks >= 2 and k >= 8:
+        if banded and n_blocks >= 2 and k >= 8:
             n_main = n_blocks * block
             main = vt[:, :n_main].reshape(k, n_blocks, block)
             significant = vt[:, :n_main] > _NEGLIGIBLE * vt[:, :n_main].max(axis=0)
@@ -178,7 +180,7 @@ class SampledBasis:
     def project(self, y: np.ndarray) -> np.ndarray:
         """A^T y for y of shape (n, D) or a stack (N, n, D): the regression's right-hand side."""
         if self._blocks is None:
-            return np.matmul(self.values.T, y)
+            return np.matmul(self._vt, y)
         nb, width, block = self._blocks.shape  # blocks: (n_blocks, width, block) slices of A^T
         lead = y.shape[:-2]
         d = y.shape[-1]

@@ -226,6 +226,19 @@ def em_reference_check(args: argparse.Namespace) -> None:
     print(line)
 
 
+def varied_lengths_check(args: argparse.Namespace) -> None:
+    """Real recordings differ in length: every distinct length needs its own basis evaluation."""
+    n_demos, k = max(args.demos), args.basis[0]
+    rng = np.random.default_rng(4)
+    lengths = rng.integers(int(args.samples * 0.8), int(args.samples * 1.2), n_demos)
+    demos = [make_demos(1, args.joints, int(n), seed=i)[0] for i, n in enumerate(lengths)]
+    fit = best_time(lambda: ProMP.fit(demos, k), max(1, args.repeats // 2))
+    em_time = best_time(lambda: ProMP.fit(demos, k, method="em", max_iter=args.em_iter, tol=0.0), 1)
+    print(f"{n_demos} demos of {len(set(lengths.tolist()))} different lengths ({lengths.min()}-{lengths.max()} "
+          f"samples), K={k}: fit {fmt_ms(fit)}, EM {args.em_iter} iterations {fmt_ms(em_time)} "
+          f"(EM costs one posterior per distinct length; glove.promp.resample equalizes them)")
+
+
 def conditioning_check(args: argparse.Namespace) -> None:
     """Two demonstrations, all joints conditioned on a start point off the mean: where each lands."""
     demos = make_demos(2, args.joints, min(args.samples, 600), seed=2)
@@ -297,6 +310,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{os.cpu_count()} cpus, load {os.getloadavg()[0]:.1f}")
     rows = run(args)
     em_reference_check(args)
+    varied_lengths_check(args)
     conditioning_check(args)
     full = [r for r in rows if r.n_demos == max(args.demos)]
     if full:

@@ -257,7 +257,7 @@ class ProMP:
         z = phase_grid(y.shape[0]) if phase is None else _check_phase(phase)
         if z.size != y.shape[0]:
             raise ValueError(f"{z.size} phases for {y.shape[0]} samples")
-        sampled = SampledBasis(self.basis, z)
+        sampled = SampledBasis(self.basis, z, banded=False)
         group = em.DemoGroup(sampled.gram, sampled.project(y).T.reshape(1, -1),
                              np.array([np.vdot(y, y)]), y.shape[0])
         return float(em.log_likelihood([group], self.weight_mean, self.weight_cov,
@@ -415,7 +415,7 @@ def _statistics(demos, basis: GaussianBasis, times, ridge: float) -> tuple[list[
         groups.setdefault(key, (z, []))[1].append(i)
     result = []
     for key, (z, members) in groups.items():
-        sampled = SampledBasis(basis, phase_grid(key) if z is None else z)
+        sampled = SampledBasis(basis, phase_grid(key) if z is None else z, banded=len(members) >= 4)
         if stacked is not None and len(groups) == 1:
             y = stacked
             sq = np.einsum("nij,nij->n", y, y)

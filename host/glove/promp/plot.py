@@ -58,3 +58,43 @@ def plot_promp(promp: ProMP, demos: Sequence[np.ndarray] = (), joints: Sequence[
     if path is not None:
         fig.savefig(path, dpi=110)
     return fig
+
+
+def plot_gains(promp: ProMP, gains, joints: Sequence[int] | None = None,
+               path: str | os.PathLike | None = None, *, duration: float | None = None,
+               title: str | None = None) -> Figure:
+    """Per chosen joint: the mean +- 2 std (top) over the stiffness the controller will use (bottom).
+
+    `gains` is what promp.gains(steps, limits) returned; it shows where the controller is stiff
+    (the demonstrations agree) and where it yields (they vary).
+    """
+    d = promp.n_joints
+    joints = list(range(min(d, 4))) if joints is None else [int(j) for j in joints]
+    if not joints or min(joints) < 0 or max(joints) >= d:
+        raise ValueError(f"joints must be indices in 0..{d - 1}, got {joints}")
+    z = gains.phase
+    x = z * (1.0 if duration is None else float(duration))
+    mean, std = promp.mean_trajectory(z), promp.std_trajectory(z)
+    fig = Figure(figsize=(4.0 * len(joints), 4.6), layout="constrained")
+    FigureCanvasAgg(fig)
+    names = promp.joint_names or [f"joint {j}" for j in range(d)]
+    axes = fig.subplots(2, len(joints), sharex=True, squeeze=False)
+    for n, j in enumerate(joints):
+        top, bottom = axes[0, n], axes[1, n]
+        top.fill_between(x, mean[:, j] - 2 * std[:, j], mean[:, j] + 2 * std[:, j], color="tab:blue",
+                         alpha=0.25, linewidth=0)
+        top.plot(x, mean[:, j], color="tab:blue", linewidth=2.0)
+        top.set_title(names[j], fontsize=10)
+        top.grid(True, alpha=0.3)
+        bottom.plot(x, gains.stiffness[:, j], color="tab:red", linewidth=1.8)
+        bottom.set_ylim(bottom=0)
+        bottom.set_xlabel("phase" if duration is None else "time (s)")
+        bottom.grid(True, alpha=0.3)
+        if n == 0:
+            top.set_ylabel("position (mean \u00b1 2 std)")
+            bottom.set_ylabel("stiffness")
+    if title:
+        fig.suptitle(title)
+    if path is not None:
+        fig.savefig(path, dpi=110)
+    return fig

@@ -123,3 +123,13 @@ def test_plot_writes_a_png(promp, tmp_path):
         plot_promp(promp, demos, joints=[3])
     with pytest.raises(ValueError, match="demonstration 0"):
         plot_promp(promp, [demos[0][:, :2]])
+
+
+def test_plot_gains_writes_a_png(promp, tmp_path):
+    from glove.promp.plot import plot_gains
+    gains = promp.gains(101, ImpedanceLimits(stiffness_max=5.0))
+    fig = plot_gains(promp, gains, joints=[1], path=tmp_path / "g.png", duration=15.0)
+    assert (tmp_path / "g.png").read_bytes()[:4] == b"\x89PNG"
+    assert len(fig.axes) == 2 and fig.axes[1].get_lines()[0].get_ydata().max() <= 5.0
+    with pytest.raises(ValueError, match="joints"):
+        plot_gains(promp, gains, joints=[-1])
