@@ -34,6 +34,8 @@ pio_query(PIO_SHARED shared-tests)
 pio_query(PIO_DIRS dirs)
 list(GET PIO_DIRS 0 PIO_SRC_DIR)
 list(GET PIO_DIRS 1 PIO_TEST_DIR)
+# A new test_* folder changes test_dir's timestamp: re-run this configuration then.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PIO_TEST_DIR})
 
 # The modules' own files must stay warning-free; the tests are held to the same flags.
 add_library(firmware_logic STATIC ${PIO_SOURCES})
