@@ -8,8 +8,8 @@ into the repository). The scene is assembled with MjSpec:
    legs are dropped (the robot sits at a table). It is turned to face +x in the world.
 2. Darmstadt's left "hand" is a rigid mitten: its geometry is removed and the left_hand_mk3 hand
    (11 finger joints) is attached at the wrist, on the arm's hand frame.
-3. The mk3 URDF ships placeholder inertias (0.01 kg m^2 for 10 g links, a thousand times too big);
-   they are recomputed from the link meshes, keeping the URDF masses.
+3. The mk3 URDF ships placeholder inertias (0.01 kg m^2 for 10 g links, thousands of times too
+   big); they are recomputed from the link meshes, keeping the URDF masses.
 4. Position actuators with per-joint stiffness and damping (iCub's joint impedance control),
    gravity compensation on every robot body, fingertip touch sensors.
 5. A table and two identical hollow cups built from boxes (they nest).
@@ -75,8 +75,6 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
-
-
 def _prune_robot(spec: mujoco.MjSpec) -> None:
     """Drop the legs, freeze everything but the left arm, strip the mitten hand."""
     for name in ("r_hip_1", "l_hip_1"):
@@ -116,9 +114,9 @@ def _style_robot_geoms(spec: mujoco.MjSpec, hand_links: set[str]) -> None:
 def _tidy_meshes(spec: mujoco.MjSpec, max_hull_vertices: int = 32) -> None:
     """Drop meshes no geom uses (the legs', the mitten's); coarsen the collision hulls.
 
-    MuJoCo collides a mesh as its convex hull; the finger STLs give hulls of a few hundred
-    vertices, whose cost dominates the contact computation, while 32 vertices keep the shape of a
-    phalanx within a fraction of a millimetre where it touches a cup.
+    MuJoCo collides a mesh as its convex hull; capping the hulls of the colliding links at 32
+    vertices bounds the cost of each contact test (a phalanx is a rounded box, which 32 points
+    describe well). Unused meshes would only cost compile time and memory.
     """
     used = {g.meshname: g for g in spec.geoms if g.type == mujoco.mjtGeom.mjGEOM_MESH}
     for mesh in list(spec.meshes):
