@@ -33,9 +33,11 @@ def _info(_args) -> int:
         print(f"  {name:32s} [{a:+.3f}, {b:+.3f}]  {tag}")
     print(f"glove profile {MK3_LEFT_HAND.name}:")
     for j in MK3_LEFT_HAND.joints:
-        print(f"  channel {j.channel} ({GLOVE_MOTORS[j.channel]:6s}) -> {j.name:32s} {j.lower:+.3f} .. {j.upper:+.3f}")
+        print(f"  channel {j.channel} ({GLOVE_MOTORS[j.channel]:6s}) -> {j.name:32s} "
+              f"{j.lower:+.3f} .. {j.upper:+.3f}")
     fb = TouchFeedback()
-    print("touch -> glove motors: " + ", ".join(f"{m}<-{f}" for m, f in zip(GLOVE_MOTORS, fb.finger_of_motor)),
+    pairs = ", ".join(f"{m}<-{f}" for m, f in zip(GLOVE_MOTORS, fb.finger_of_motor))
+    print(f"touch -> glove motors: {pairs}",
           f"(gain {fb.gain:g} PWM/N, dead band {fb.threshold:g} N, max {fb.pwm_max})")
     print(f"learned joints ({len(LEARNED_JOINTS)}): {', '.join(LEARNED_JOINTS)}")
     return 0
@@ -58,7 +60,8 @@ def _stack(args) -> int:
     robot = MujocoBackend()
     recorder = None
     if args.gif or args.frames or args.mp4 or args.strip:
-        recorder = FrameRecorder(Camera(robot, args.camera, args.width, args.height, shadows=False), fps=args.fps)
+        camera = Camera(robot, args.camera, args.width, args.height, shadows=False)
+        recorder = FrameRecorder(camera, fps=args.fps)
     progress = {"next": 0.0}
     live = sys.stderr.isatty()
 
@@ -127,7 +130,8 @@ def main(argv: list[str] | None = None) -> int:
     sub.add_parser("info", help="joints, limits, glove profile, learned joints").set_defaults(fn=_info)
 
     def image_options(p, camera="overview"):
-        p.add_argument("--camera", default=camera, help="scene camera: overview or table (default %(default)s)")
+        p.add_argument("--camera", default=camera,
+                       help="scene camera: overview or table (default %(default)s)")
         p.add_argument("--width", type=int, default=640)
         p.add_argument("--height", type=int, default=480)
 

@@ -108,7 +108,8 @@ class RobotBackend(ABC):
     def set_wrist_target(self, pos: np.ndarray, quat: np.ndarray | None = None,
                          site: str = WRIST_SITE) -> IkResult:
         """Solve the arm IK for a wrist (or grasp-site) pose and command the arm there."""
-        result = self.solve_wrist_ik(np.asarray(pos, float), None if quat is None else np.asarray(quat, float), site)
+        quat = None if quat is None else np.asarray(quat, float)
+        result = self.solve_wrist_ik(np.asarray(pos, float), quat, site)
         self.set_joint_targets(result.q, self.arm_joints)
         return result
 
@@ -161,7 +162,8 @@ class MujocoBackend(RobotBackend):
         self._upper = np.array([m.joint(j).range[1] for j in ROBOT_JOINTS])
         self._touch_adr = np.array([m.sensor_adr[m.sensor(f"touch_{f}").id] for f in FINGERTIPS])
         home = np.asarray(config.home_arm, float)
-        self._ik = {site: ArmIK(m, site, ARM_JOINTS, ik_config, rest=home) for site in (WRIST_SITE, GRASP_SITE)}
+        self._ik = {site: ArmIK(m, site, ARM_JOINTS, ik_config, rest=home)
+                    for site in (WRIST_SITE, GRASP_SITE)}
         self._last_ik: dict[str, np.ndarray] = {}
         self.reset()
 

@@ -79,15 +79,18 @@ def bench(config: SceneConfig, seconds: float) -> dict[str, float]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m glove.robot.bench", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per timed phase (default 5)")
+    parser.add_argument("--seconds", type=float, default=5.0,
+                        help="simulated seconds per timed phase (default 5)")
     parser.add_argument("--timesteps", type=float, nargs="+", default=None,
-                        help="physics timesteps to compare in s (default: the configured one, 2.5 ms and 1 ms)")
+                        help="physics timesteps to compare in s "
+                             "(default: the configured one, 2.5 ms and 1 ms)")
     args = parser.parse_args(argv)
     default = SceneConfig()
     steps = args.timesteps or list(dict.fromkeys([default.timestep, 0.0025, 0.001]))
     print(f"iCub cup-stacking scene, control {default.control_hz:.0f} Hz, {args.seconds:.1f} s per phase; "
           "real-time factor = simulated s / elapsed s (wall | CPU)")
-    print(f"{'timestep':>9} {'baseline':>15} {'grasping':>15} {'vs base':>8} {'full task':>15} {'stacked':>8}")
+    print(f"{'timestep':>9} {'baseline':>15} {'grasping':>15} {'vs base':>8} "
+          f"{'full task':>15} {'stacked':>8}")
     for dt in steps:
         cfg = replace(default, timestep=dt)
         r = bench(cfg, args.seconds)
@@ -95,7 +98,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{dt * 1000:7.1f}ms {r['baseline_wall']:6.1f}x|{r['baseline_cpu']:6.1f}x "
               f"{r['grasp_wall']:6.1f}x|{r['grasp_cpu']:6.1f}x {r['grasp_cpu'] / r['baseline_cpu']:7.2f} "
               f"{r['task_wall']:6.1f}x|{r['task_cpu']:6.1f}x {'yes' if r['task_success'] else 'NO':>8}"
-              f"{'' if r['still_held'] else '  (cup dropped!)'}{'' if not r['warnings'] else '  (warnings!)'}{tag}")
+              f"{'' if r['still_held'] else '  (cup dropped!)'}"
+              f"{'' if not r['warnings'] else '  (warnings!)'}{tag}")
     print("goal: grasping >= 10x real time on one core")
     return 0
 

@@ -117,3 +117,20 @@ def test_scripted_stacking_also_works_at_a_finer_timestep():
     result = scripted_stack(robot)
     assert result.lifted and result.success
     assert robot.warnings() == {}
+
+
+def test_scripted_stacking_adapts_to_where_the_cups_are():
+    """The script plans from the measured cup poses: moved cups are still stacked."""
+    from dataclasses import replace
+
+    from glove.robot.backend import MujocoBackend
+    from glove.robot.config import SceneConfig
+    from glove.robot.task import scripted_stack
+    base = SceneConfig()
+    cfg = replace(base, cup_a_xy=(base.cup_a_xy[0] + 0.015, base.cup_a_xy[1]),
+                  cup_b_xy=(base.cup_b_xy[0], base.cup_b_xy[1] - 0.015))
+    robot = MujocoBackend(cfg)
+    result = scripted_stack(robot)
+    assert result.lifted and result.success
+    # nested where cup_b is, not where it used to be
+    assert np.hypot(*(robot.object_pose("cup_a")[0][:2] - np.array(cfg.cup_b_xy))) < 0.01
