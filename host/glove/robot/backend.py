@@ -146,6 +146,9 @@ class MujocoBackend(RobotBackend):
     Each `step` holds the targets for one control period, i.e. `config.substeps` physics steps;
     the impedance law itself is evaluated by MuJoCo at every physics step, as iCub's joint boards
     run it at 1 kHz under a slower position stream.
+
+    `model` lets several backends share one compiled scene (compiling takes about a second); it
+    must have been built from the same `config`.
     """
 
     def __init__(self, config: SceneConfig = SceneConfig(), touch_feedback: TouchFeedback = TouchFeedback(),
