@@ -13,6 +13,7 @@ static bool app_stream;          /* E 1 / E 0 */
 static uint32_t app_dropped;     /* frames dropped whole for lack of TX room */
 static char app_reply[CONFIG_REPLY_MAX];
 static uint8_t app_reply_len;    /* a reply waiting for TX room, 0 if none */
+static uint32_t app_last_ms;     /* the millisecond of the last full pass */
 
 bool app_streaming(void) { return app_stream; }
 
@@ -90,6 +91,7 @@ void app_init(uint8_t reset_causes, uint32_t now_ms) {
   sampler_init(PROTOCOL_RATE_DEFAULT_HZ);
   app_stream = true;
   app_dropped = 0;
+  app_last_ms = now_ms;
   /* BOOT first, INFO right after it (docs/protocol.md 2.3). The ring is empty after reset and holds
    * both; INFO waits as the pending reply if it ever did not. */
   app_reply_len = protocol_format_boot(app_reply, sizeof app_reply, reset_causes);
@@ -100,6 +102,10 @@ void app_init(uint8_t reset_causes, uint32_t now_ms) {
 }
 
 void app_poll(uint32_t now_ms) {
+  /* The loop wakes on every interrupt, most of them (one per byte sent) with nothing for it to do:
+   * go back to sleep at once unless there is work or a new millisecond for the safety check. */
+  if (now_ms == app_last_ms && app_reply_len == 0 && !sampler_ready() && !board_uart_rx_pending()) return;
+  app_last_ms = now_ms;
   sampler_sample sample;
   if (sampler_take(&sample) && app_stream) {
     uint8_t frame[PROTOCOL_FRAME_LENGTH];

@@ -1,13 +1,22 @@
 /* Protocol v1 encoding (see protocol.h). */
 #include "protocol.h"
 
+/* The byte-wise form below is specific to this polynomial. */
+static_assert(PROTOCOL_CRC_POLY == 0x1021, "protocol_crc16 implements x^16 + x^12 + x^5 + 1 only");
+
 uint16_t protocol_crc16(const uint8_t *data, uint8_t len) {
+  /* Byte at a time instead of bit at a time: the same register, about 5x fewer AVR cycles (the
+   * bitwise loop was the main loop's largest cost), and no 512-byte table (a quarter of the RAM
+   * budget). After the byte swap and the XOR with the data byte, the low byte holds the 8 bits the
+   * bitwise loop would shift out; with t = that byte ^ (its high nibble), shifting them through
+   * x^16 + x^12 + x^5 + 1 adds t << 12, t << 5 and t, which the three XORs below do. */
   uint16_t crc = (uint16_t)PROTOCOL_CRC_INIT;
   while (len--) {
-    crc ^= (uint16_t)(*data++) << 8;
-    for (uint8_t bit = 0; bit < 8; bit++) {
-      crc = (crc & 0x8000) ? (uint16_t)((crc << 1) ^ PROTOCOL_CRC_POLY) : (uint16_t)(crc << 1);
-    }
+    crc = (uint16_t)((crc >> 8) | (crc << 8));
+    crc ^= *data++;
+    crc ^= (uint8_t)(crc & 0xFF) >> 4;
+    crc ^= (uint16_t)(crc << 12);
+    crc ^= (uint16_t)((crc & 0xFF) << 5);
   }
   return crc;
 }

@@ -50,6 +50,7 @@ class Run:
     pwm: list[tuple[int, list[int]]] = field(default_factory=list)
     resets: list[int] = field(default_factory=list)
     bad_crc: int = 0
+    cpu_load: float = 0.0  # share of cycles the CPU was awake
 
     def scan_starts(self) -> list[int]:
         """Cycles of the first conversion of each scan (channel 0 after channel 4)."""
@@ -81,6 +82,8 @@ def run(elf: Path, seconds: float, script: list[tuple[float, str]] | None = None
             r.pwm.append((int(rest[0]), [int(x) for x in rest[1:]]))
         elif kind == "R":
             r.resets.append(int(rest[0]))
+        elif kind == "S":
+            r.cpu_load = int(rest[0]) / int(rest[1])
     data = bytes(b for _, b in stream)
     i = 0
     while i < len(data):
@@ -221,3 +224,31 @@ def test_watchdog_resets_a_stalled_loop_and_the_banner_says_so():
     second = [f for f in r.frames if f.cycle > boots[1][0]]
     assert second and second[0].seq == 0
     assert len(second) > 0.9 * 350 * (2.0 - stall_ms / 1000)
+
+
+def test_highest_rate_with_a_busy_host(tmp_path: Path):
+    """545 Hz (57 % of the link for frames alone at 350 Hz, 90 % here) while the host sends a motor
+    command every 20 ms: every command answered, no frame dropped, no overrun, jitter still in bound."""
+    script = [(0.05, "R 545\n")] + [(0.2 + 0.02 * k, f"M {k % 256} 1 2 3 4\n") for k in range(90)] + [(2.1, "Q\n")]
+    r = run(ELF, 2.3, script, tmp_path)
+    texts = r.texts()[2:]
+    assert texts[0] == "OK R"
+    assert texts[1:91] == ["OK M"] * 90
+    status = dict(kv.split("=") for kv in texts[91].split()[1:])
+    assert (status["overruns"], status["tx_dropped"], status["rx_rejected"]) == ("0", "0", "0")
+    ok_r = next(c for c, t in r.lines if t == "OK R")
+    after = [f for f in r.frames if f.cycle > ok_r + 19 * 1360 * 2]
+    assert len(after) > 0.95 * 545 * 2.0
+    assert {b.t_us - a.t_us for a, b in zip(after, after[1:])} == {1835}  # 3670 ticks
+    assert {b.seq - a.seq for a, b in zip(after, after[1:])} == {1}
+    starts = [c for c in r.scan_starts() if c > ok_r + 40000]
+    period = 3670 * 8
+    residual = [(c - starts[0]) - round((c - starts[0]) / period) * period for c in starts]
+    spread_us = (max(residual) - min(residual)) / 16
+    print(f"\n545 Hz with commands every 20 ms: jitter {spread_us:.2f} us p-p, CPU awake {100 * r.cpu_load:.1f} %")
+    assert spread_us <= 10
+
+
+def test_cpu_load_leaves_room(stream10: Run):
+    print(f"\nCPU awake {100 * stream10.cpu_load:.1f} % of the time streaming at 350 Hz (idle sleep otherwise)")
+    assert 0.01 < stream10.cpu_load < 0.5

@@ -24,6 +24,32 @@ TEST(ProtocolCrc, MatchesEveryVector) {
   }
 }
 
+// The spec's bit-by-bit definition (docs/protocol.md 2.1), to check the firmware's byte-wise form.
+uint16_t crc_bitwise(const std::vector<uint8_t> &data) {
+  uint16_t crc = 0xFFFF;
+  for (uint8_t b : data) {
+    crc ^= static_cast<uint16_t>(b << 8);
+    for (int i = 0; i < 8; i++) crc = (crc & 0x8000) ? static_cast<uint16_t>((crc << 1) ^ 0x1021) : static_cast<uint16_t>(crc << 1);
+  }
+  return crc;
+}
+
+TEST(ProtocolCrc, ByteWiseEqualsTheBitwiseDefinition) {
+  uint32_t state = 12345;
+  for (int round = 0; round < 2000; round++) {
+    std::vector<uint8_t> data(static_cast<size_t>(round % 40));
+    for (uint8_t &b : data) {
+      state = state * 1103515245u + 12345u;
+      b = static_cast<uint8_t>(state >> 16);
+    }
+    ASSERT_EQ(protocol_crc16(data.data(), static_cast<uint8_t>(data.size())), crc_bitwise(data)) << round;
+  }
+  for (int b = 0; b < 256; b++) {
+    std::vector<uint8_t> one = {static_cast<uint8_t>(b)};
+    ASSERT_EQ(protocol_crc16(one.data(), 1), crc_bitwise(one)) << b;
+  }
+}
+
 TEST(ProtocolCrc, CheckValueFromConstants) {
   const uint8_t digits[] = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
   EXPECT_EQ(protocol_crc16(digits, sizeof digits), PROTOCOL_CRC_CHECK);

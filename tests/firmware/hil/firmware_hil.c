@@ -13,6 +13,7 @@
  *   A <cycle> <channel>       an ADC conversion started on this channel
  *   P <cycle> d0 d1 d2 d3 d4  motor duties: OCR3B OCR3C OCR3A OCR4A OCR4B, 0 if the output is off
  *   R <cycle>                 the MCU was reset (watchdog)
+ *   S <awake> <total>         at the end: cycles the CPU ran (not asleep) of all cycles
  * This is a probe of the firmware, not the project's emulator (emulator/ is that). */
 #include <stdio.h>
 #include <stdlib.h>
@@ -140,9 +141,13 @@ int main(int argc, char **argv) {
   int next_line = 0, next_byte = 0;
   avr_cycle_count_t next_send = 0;
   avr_cycle_count_t last_cycle = 0;
+  unsigned long long awake = 0;
 
   while (avr->cycle < end) {
+    avr_cycle_count_t before = avr->cycle;
+    int was_awake = avr->state == cpu_Running;
     int state = avr_run(avr);
+    if (was_awake && avr->cycle >= before) awake += avr->cycle - before;
 
     if (state == cpu_Done || state == cpu_Crashed) {
       fprintf(stderr, "simavr stopped: state %d at cycle %llu\n", state, (unsigned long long)avr->cycle);
@@ -169,6 +174,7 @@ int main(int argc, char **argv) {
       break;
     }
   }
+  printf("S %llu %llu\n", awake, (unsigned long long)avr->cycle);
   fflush(stdout);
   return 0;
 }
