@@ -45,9 +45,12 @@ class EmulatorConfig:
     frequency_hz: int = 16_000_000
     reset_on_open: bool = True       # a host opening the port resets the MCU (DTR)
     open_guard_ms: int = 100         # wall ms the MCU is held in reset after an open (see harness.c)
-    link_buffer: int = 65536         # bytes the bridge holds for a host that is slow to read
+    # Bytes the bridge holds for a host that is slow to read (the pty itself holds ~20 KB more).
+    # Small, so that a host slower than a flat-out simulation holds it back rather than falling
+    # behind it by seconds (its replies would come late in wall time).
+    link_buffer: int = 4096
     block_when_full: bool = True     # wait for a slow host (lossless) rather than drop
-    block_timeout_s: float = 2.0     # ...but drop once a host has not read for this long
+    block_timeout_s: float = 5.0     # ...but drop once a host has not read for this long
     tcp_port: int | None = None      # also serve socket://127.0.0.1:<port> (0: any free port)
     control_period_ms: float = 5.0   # how often closed-loop operators are stepped
     initial_mv: float = field(default_factory=lambda: float(Operator().mv()))  # an open hand
@@ -103,6 +106,7 @@ class Emulator:
         self._operators: dict[int, Operator] = {}
         self._signal_start: list[int] = [0] * CHANNELS
         self._next_tick: int | None = None
+        self._interrupted = False
         self.faults = Faults(self)
         self._lib.gs_set_reset_on_open(handle, int(self.config.reset_on_open),
                                        int(self.config.open_guard_ms))
@@ -201,8 +205,10 @@ class Emulator:
                 stop = min(end, self._next_tick)
             if self._lib.gs_run(self.handle, stop - now) != 0:
                 raise EmulatorError("the simulated MCU has stopped (crashed firmware); reset() it")
-            if not self._running.is_set() and self._thread is not None:
-                return  # pause() requested while free-running
+            if self._thread is not None and threading.current_thread() is self._thread:
+                if self._interrupted or not self._running.is_set():
+                    self._interrupted = False
+                    return  # set_flex() or pause() cut the slice short: look again
 
     def _tick_operators(self, now: int) -> None:
         period = max(1, self.cycles(self.config.control_period_ms / 1000.0))
@@ -230,10 +236,13 @@ class Emulator:
         self._thread.start()
 
     def _free_run(self) -> None:
-        slice_cycles = self.cycles(0.010)
+        # Long slices in C (the GIL is released while it runs): the Python side only wakes for
+        # operator ticks, or when set_flex()/pause() interrupt the slice with gs_stop.
+        slice_cycles = self.cycles(1.0)
         try:
             with self._lock:
                 while self._running.is_set():
+                    self._lib.gs_clear_stop(self.handle)
                     self._step_until(self.cycle + slice_cycles)
         except BaseException as e:  # reported by pause() / running
             self._error = e
@@ -305,6 +314,9 @@ class Emulator:
             self._operators[ch] = signal
             self._program(ch, [(0, (signal.mv(),), None, None)], start)
             self._next_tick = None
+            if self._running.is_set():  # the free-running slice must stop for operator ticks
+                self._interrupted = True
+                self._lib.gs_stop(self.handle)
             return
         self._operators.pop(ch, None)
         if not isinstance(signal, Signal):

@@ -72,5 +72,14 @@ class Trace:
         tx = self.of(TX)
         return tx["value"].astype(np.uint8).tobytes(), tx["index"].astype(np.int64), tx["cycle"].astype(np.int64)
 
+    def since(self, cycle: int) -> "Trace":
+        """The events at or after a cycle."""
+        return Trace(self.events[self.events["cycle"] >= cycle], self.frequency)
+
+    def since_last_reset(self) -> "Trace":
+        """The events of the current boot: from the last RESET on (all if none was traced)."""
+        r = self.of(RESET)
+        return self.since(int(r["cycle"][-1])) if len(r) else self
+
     def __add__(self, other: "Trace") -> "Trace":
         return Trace(np.concatenate([self.events, other.events]), self.frequency)

@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/eventfd.h>
+#include <sys/inotify.h>
 #include <sys/socket.h>
 #include <termios.h>
 #include <time.h>
@@ -140,8 +141,9 @@ static void *link_thread(void *arg)
 {
 	link_t *l = arg;
 	int pty_open = 0;
+	int slave_refs = 0; /* open file descriptions of the pty slave, from inotify */
 	while (!atomic_load(&l->quit)) {
-		if (!pty_open) {
+		if (l->ino_fd < 0 && !pty_open) {
 			/* While no slave fd is open the master reports POLLHUP: poll it without waiting. */
 			struct pollfd p = {.fd = l->master_fd, .events = POLLIN};
 			if (poll(&p, 1, 0) >= 0 && !(p.revents & POLLHUP)) {
@@ -156,7 +158,7 @@ static void *link_thread(void *arg)
 			discard_out(l);
 		}
 
-		struct pollfd fds[4];
+		struct pollfd fds[5];
 		int nfds = 0, i_pty = -1, i_wake, i_listen = -1, i_client = -1;
 		int out_waiting = ring_used(&l->out) > 0;
 		if (pty_open) {
@@ -167,6 +169,11 @@ static void *link_thread(void *arg)
 		}
 		i_wake = nfds;
 		fds[nfds++] = (struct pollfd){.fd = l->wake_fd, .events = POLLIN};
+		int i_ino = -1;
+		if (l->ino_fd >= 0) {
+			i_ino = nfds;
+			fds[nfds++] = (struct pollfd){.fd = l->ino_fd, .events = POLLIN};
+		}
 		if (l->listen_fd >= 0) {
 			i_listen = nfds;
 			fds[nfds++] = (struct pollfd){.fd = l->listen_fd, .events = POLLIN};
@@ -177,9 +184,36 @@ static void *link_thread(void *arg)
 			                              .events = POLLIN | (out_waiting ? POLLOUT : 0)};
 		}
 		/* 1 ms while the pty is closed: that is how soon a host opening it is noticed. */
-		int n = poll(fds, (nfds_t)nfds, pty_open ? 20 : 1);
+		int n = poll(fds, (nfds_t)nfds, (pty_open || l->ino_fd >= 0) ? 20 : 1);
 		if (n < 0)
 			continue;
+		if (i_ino >= 0 && (fds[i_ino].revents & POLLIN)) {
+			/* Every open and close of the slave, in order: a close and the next open are both
+			 * seen however quickly a host reopens (POLLHUP alone can miss that). */
+			char buf[4096] __attribute__((aligned(__alignof__(struct inotify_event))));
+			ssize_t len;
+			while ((len = read(l->ino_fd, buf, sizeof buf)) > 0) {
+				for (char *q = buf; q < buf + len;) {
+					struct inotify_event *e = (struct inotify_event *)q;
+					if (e->mask & IN_OPEN) {
+						if (++slave_refs == 1) {
+							pty_open = 1;
+							if (l->client_fd < 0)
+								host_opened(l);
+						}
+					}
+					if ((e->mask & IN_CLOSE) && slave_refs > 0 && --slave_refs == 0) {
+						pty_open = 0;
+						if (l->client_fd < 0) {
+							atomic_store(&l->host_open, 0);
+							discard_out(l);
+						}
+					}
+					q += sizeof *e + e->len;
+				}
+			}
+			continue; /* the fd set changed */
+		}
 		if (fds[i_wake].revents & POLLIN) {
 			uint64_t v;
 			ssize_t r = read(l->wake_fd, &v, sizeof v);
@@ -195,7 +229,7 @@ static void *link_thread(void *arg)
 			else if (host_fd != l->master_fd) {
 				/* pty open but a TCP client is the host: nothing to send to the pty. */
 			}
-			if (gone) {
+			if (gone && l->ino_fd < 0) {
 				pty_open = 0;
 				if (l->client_fd < 0) {
 					atomic_store(&l->host_open, 0);
@@ -209,8 +243,11 @@ static void *link_thread(void *arg)
 				if (l->client_fd >= 0) {
 					close(c); /* one host at a time, like a serial port */
 				} else {
-					int one = 1;
+					int one = 1, sndbuf = 4096;
 					setsockopt(c, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+					/* A small kernel buffer, like the pty's: a slow host then holds the
+					 * simulation back instead of falling seconds behind it. */
+					setsockopt(c, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
 					l->client_fd = c;
 					host_opened(l);
 				}
@@ -239,7 +276,7 @@ static void *link_thread(void *arg)
 int link_open(link_t *l, size_t out_cap, char *err, size_t errlen)
 {
 	memset(l, 0, sizeof *l);
-	l->listen_fd = l->client_fd = l->wake_fd = -1;
+	l->listen_fd = l->client_fd = l->wake_fd = l->ino_fd = -1;
 	l->master_fd = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
 	if (l->master_fd < 0 || grantpt(l->master_fd) || unlockpt(l->master_fd) ||
 	    ptsname_r(l->master_fd, l->slave_path, sizeof l->slave_path)) {
@@ -261,6 +298,11 @@ int link_open(link_t *l, size_t out_cap, char *err, size_t errlen)
 	tcsetattr(s, TCSANOW, &tio);
 	close(s);
 
+	l->ino_fd = inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
+	if (l->ino_fd >= 0 && inotify_add_watch(l->ino_fd, l->slave_path, IN_OPEN | IN_CLOSE) < 0) {
+		close(l->ino_fd);
+		l->ino_fd = -1; /* fall back on the master's POLLHUP */
+	}
 	l->wake_fd = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
 	if (l->wake_fd < 0 || ring_init(&l->out, out_cap) || ring_init(&l->in, 1 << 16)) {
 		snprintf(err, errlen, "cannot allocate the link: %s", strerror(errno));
@@ -315,8 +357,10 @@ void link_close(link_t *l)
 		close(l->master_fd);
 	if (l->wake_fd >= 0)
 		close(l->wake_fd);
+	if (l->ino_fd >= 0)
+		close(l->ino_fd);
 	free(l->out.buf);
 	free(l->in.buf);
 	memset(l, 0, sizeof *l);
-	l->master_fd = l->listen_fd = l->client_fd = l->wake_fd = -1;
+	l->master_fd = l->listen_fd = l->client_fd = l->wake_fd = l->ino_fd = -1;
 }

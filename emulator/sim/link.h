@@ -6,8 +6,8 @@
  * two single-producer single-consumer rings, so the simulation never waits on a syscall:
  *   out: device -> host, produced by the simulation thread, consumed by the I/O thread;
  *   in:  host -> device, produced by the I/O thread, consumed by the simulation thread.
- * The I/O thread also notices a host opening the port (the pty master stops reporting POLLHUP,
- * or a TCP client connects): that is where the real board's DTR reset comes from.
+ * The I/O thread also notices a host opening the port (inotify reports the slave's open; without
+ * inotify, the master stops reporting POLLHUP), or a TCP client connecting: that is where the real board's DTR reset comes from.
  */
 #ifndef GLOVESIM_LINK_H
 #define GLOVESIM_LINK_H
@@ -30,6 +30,7 @@ typedef struct link {
 	int listen_fd;           /* -1 unless gs_listen_tcp */
 	int client_fd;           /* the TCP client, -1 if none */
 	int wake_fd;             /* eventfd: wakes the I/O thread when out has bytes */
+	int ino_fd;              /* inotify on the slave: sees every open and close */
 	link_ring_t out, in;
 	size_t out_limit;        /* bytes out may hold (the bridge buffer), <= out.cap */
 	pthread_t thread;

@@ -64,3 +64,22 @@ def test_timer1_interrupt_is_traced_at_350_hz(emu):
     t1 = emu.take_trace().of(TIMER1)["cycle"]
     period = np.diff(t1)
     assert abs(np.median(period) - 5714 * 8) <= 2   # 5714 ticks of 0.5 us, in 16 MHz cycles
+
+
+def test_fast_run_loop_matches_simavrs_own(emu, monkeypatch):
+    """The harness runs straight-line code in its own loop (harness.c fast_run); simavr's stock
+    loop must give the very same run, event for event."""
+    monkeypatch.setenv("GLOVESIM_SIMAVR_RUN", "1")
+    stock = Emulator(emu.elf)
+    monkeypatch.delenv("GLOVESIM_SIMAVR_RUN")
+    try:
+        for e in (emu, stock):
+            e.set_flex(0, signals.Ramp(1000, 4000, 0.2))
+            e.set_flex(3, signals.Noise(200, 2500, seed=9))
+            e.start_trace()
+            e.advance(250)
+        a, b = emu.take_trace(), stock.take_trace()
+    finally:
+        stock.close()
+    assert len(a) > 2000
+    assert np.array_equal(a.events, b.events)

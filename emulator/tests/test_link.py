@@ -1,0 +1,249 @@
+"""The board as a host sees it: latencies, safety timeout, watchdog, resets on open, TCP, rates.
+
+The host is glove.client.GloveClient on the emulator's port. Timing is read from the harness trace
+in simulated cycles. Where a test must let simulated time pass with the host idle (the safety
+timeout, a flex step) the emulator is paused and advanced in lock-step, which is exact.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import serial
+
+from emulator import Emulator, signals
+from emulator.measure import rx_line_ends, wire_frames
+from emulator.trace import ADC, PWM, RESET, RX, TX
+from glove.client import GloveClient
+from glove.protocol import FrameDecoder, encode_motors
+
+from .conftest import STALL_ELF, _need
+
+US = 1e-6
+
+
+def _command_latencies(emu, client, n):
+    """Send n motor commands; the time from each command's last byte (its '\n' complete in the
+    UART) to the PWM change it causes, seconds."""
+    emu.start_trace([RX, PWM])
+    rng = np.random.default_rng(3)
+    for _ in range(n):
+        pwm = rng.integers(1, 256, size=5)
+        client.set_motors(pwm)          # returns on "OK M": the PWM is set by then
+        assert np.array_equal(emu.pwm(), pwm)
+    tr = emu.take_trace()
+    emu.stop_trace()
+    ends = rx_line_ends(tr)
+    changes = tr.of(PWM)["cycle"].astype(np.int64)
+    assert len(ends) == n
+    return np.array([(changes[changes >= e][0] - e) / emu.frequency for e in ends])
+
+
+def test_motor_command_reaches_the_pwm(free_emu):
+    emu = free_emu
+    with GloveClient(emu.port) as client:
+        # flat out, the simulation runs ahead of the host: a long safety timeout keeps the motors
+        # on until the test has looked at them
+        client.set_timeout(10000)
+        lat = _command_latencies(emu, client, 60)
+        client.set_motor(3, 77)
+        assert emu.pwm()[3] == 77
+        client.stop()
+        assert not emu.pwm().any()
+    assert np.median(lat) <= 200 * US
+    assert lat.min() > 10 * US   # it takes the firmware some time: the measurement is real
+
+
+@pytest.mark.xfail(reason="firmware: a command whose last byte arrives while the main loop encodes "
+                          "a frame waits for it (measured up to ~290 us); see the emulator report",
+                   strict=False)
+def test_motor_command_to_pwm_at_most_200_us_always(free_emu):
+    emu = free_emu
+    with GloveClient(emu.port) as client:
+        client.set_timeout(10000)
+        lat = _command_latencies(emu, client, 200)
+    assert lat.max() <= 200 * US, f"worst command-to-PWM latency {lat.max() / US:.1f} us"
+
+
+def test_safety_timeout_switches_motors_off_within_1_ms(free_emu):
+    emu = free_emu
+    with GloveClient(emu.port) as client:
+        timeout_ms = client.info.timeout_ms
+        emu.start_trace([RX, PWM])
+        client.set_motors([200, 0, 90, 0, 30])
+        emu.pause()                       # the host goes quiet; simulated time goes on exactly
+        emu.advance(timeout_ms + 50)
+        tr = emu.take_trace()
+        assert not emu.pwm().any()
+        emu.run(speed=math.inf)
+    last_command = rx_line_ends(tr)[-1]
+    off = tr.of(PWM)
+    off = off[(off["cycle"] > last_command) & (off["value"] == 0)]
+    assert len(off) == 3                  # the three running motors, at one instant
+    after_ms = (off["cycle"].astype(np.int64) - last_command) / emu.frequency * 1e3
+    assert np.all(np.abs(after_ms - timeout_ms) <= 1.0), after_ms
+
+
+@pytest.mark.parametrize("ch", [0, 4])
+def test_flex_step_reaches_the_host_within_a_period_and_a_frame(emu, ch):
+    """Step the voltage at 12 instants across a sampling period; time from the step to the last
+    byte of the first frame that carries the new value."""
+    emu.start_trace([TX, ADC])
+    emu.advance(100)
+    period_s = 2857e-6
+    lo, hi = 3000.0, 1500.0
+    latencies = []
+    for k in range(12):
+        emu.set_flex(ch, signals.Constant(lo))
+        emu.advance(20)
+        at = 0.005 + k * period_s / 12
+        emu.set_flex(ch, signals.Step(lo, hi, at_s=at))
+        step_cycle = emu.cycle + emu.cycles(at)
+        emu.advance(20)
+        tr = emu.take_trace()
+        wire = wire_frames(tr, emu.counters().cycles_per_byte)
+        new = signals.mv_to_adc(hi)
+        first = np.flatnonzero((wire.readings[:, ch] == new) & (wire.start_cycle > step_cycle - emu.cycles(period_s)))[0]
+        latencies.append((wire.end_cycle[first] - step_cycle) / emu.frequency)
+        # and no frame before it has the new value
+        assert not np.any(wire.readings[:first, ch][wire.end_cycle[:first] > step_cycle] == new)
+    frame_s = 19 * emu.byte_time_s
+    # From the sample-and-hold of this channel to the frame's first byte: the conversion, the
+    # rest of the scan, the encoding. The step can just miss a sample, so the worst case is one
+    # period more than that, plus the frame's own transmission (the issue's bound is period +
+    # transmission; the pipeline is what a real ADC adds to it).
+    adc = tr.of(ADC, ch=ch)["cycle"].astype(np.int64)
+    k = np.searchsorted(adc, wire.start_cycle[-5:]) - 1
+    pipeline_s = float(np.max(wire.start_cycle[-5:] - adc[k])) / emu.frequency
+    worst = max(latencies)
+    bound = period_s + pipeline_s + frame_s + 10 * US
+    assert worst <= bound, f"channel {ch}: {worst / US:.0f} us > {bound / US:.0f} us"
+    assert pipeline_s < 1.5e-3
+    assert min(latencies) >= frame_s
+
+
+def test_opening_the_port_resets_like_dtr_and_reopening_works(emu):
+    emu.start_trace([RESET])
+    emu.run(speed=math.inf)
+    with GloveClient(emu.port) as client:
+        assert client.boot is not None and client.boot.reset_cause == ("EXTERNAL",)
+        seq1 = client.read(50, timeout=10).seq
+    with GloveClient(emu.port) as client:  # closed and reopened: a new boot, streaming again
+        assert client.boot.reset_cause == ("EXTERNAL",)
+        s = client.read(50, timeout=10)
+        assert s.seq[0] < 50 and np.all(np.diff(s.seq.astype(int)) == 1)
+    emu.pause()
+    c = emu.counters()
+    assert c.host_opens == 2 and c.resets == 2
+    resets = emu.take_trace().of(RESET)
+    assert np.all(resets["value"] == 0x02)  # MCUSR = EXTRF
+    assert len(seq1) == 50
+
+
+def test_tcp_socket_url(emu):
+    """pyserial's socket:// URL reaches the same link. (Through pyserial and the host decoder
+    directly: GloveClient reads in_waiting bytes at a time, and pyserial's socket backend reports
+    at most 1, which is too slow for a 350 Hz stream; see the emulator report.)"""
+    url = emu.listen_tcp(0)
+    assert url.startswith("socket://127.0.0.1:")
+    emu.start_trace([PWM])
+    emu.run(speed=math.inf)
+    dec = FrameDecoder()
+    with serial.serial_for_url(url, baudrate=115200, timeout=2.0) as host:
+        out = dec.feed(host.read(4000))
+        while len(out.lines) < 2:
+            out = dec.feed(host.read(100))
+        assert out.lines[0].startswith("BOOT glove") and out.lines[0].endswith("reset=EXTERNAL")
+        host.write(encode_motors([9, 8, 7, 6, 5]))
+        lines = []
+        while "OK M" not in lines:
+            chunk = host.read(4000)
+            assert chunk, "no reply over TCP"
+            lines += dec.feed(chunk).lines
+        pwm = emu.take_trace().of(PWM)
+        assert list(pwm["value"][:5]) == [9, 8, 7, 6, 5] and list(pwm["ch"][:5]) == [0, 1, 2, 3, 4]
+    assert dec.stats.frames > 100 and dec.stats.lost == 0 and dec.stats.rejected == 0
+    assert emu.counters().host_opens == 1
+
+
+def test_watchdog_resets_a_stalled_firmware_and_the_banner_says_so():
+    """The stall variant hangs its main loop 500 ms after a non-watchdog boot. Lock-step, with a
+    raw pyserial host and the host decoder (GloveClient takes a silent port for an unplug)."""
+    _need(STALL_ELF, "firmware-stall")
+    with Emulator(STALL_ELF) as emu, serial.Serial(emu.port, 115200, timeout=2.0) as host:
+        emu.start_trace([RESET])
+        dec = FrameDecoder()
+        emu.advance(1500)                        # open -> reset, 500 ms, stall, 250 ms watchdog
+        out = dec.feed(host.read(emu.counters().delivered))
+        boots = [l for l in out.lines if l.startswith("BOOT ")]
+        assert [b.split("reset=")[1] for b in boots] == ["EXTERNAL", "WATCHDOG"]
+        k = out.lines.index(boots[1])
+        assert len(out) - out.line_at[k] > 200  # streaming again after the watchdog reset
+        assert dec.stats.rejected == 0
+        c = emu.counters()
+        assert c.watchdog_resets == 1
+        resets = emu.take_trace().of(RESET)
+        gap_ms = (int(resets["cycle"][-1]) - int(resets["cycle"][0])) / emu.frequency * 1e3
+        assert 500 + 250 <= gap_ms < 500 + 250 + 20   # stall at 500 ms, 250 ms watchdog
+        assert resets["value"][-1] & 0x08           # WDRF
+
+
+def test_highest_rate_streams_without_loss(free_emu):
+    emu = free_emu
+    with GloveClient(emu.port) as client:
+        top = client.info.max_rate_hz
+        info = client.set_rate(top)
+        assert info.rate_hz == top
+        baud = 16e6 / 8 / 17                       # 115200 with U2X: UBRR 16, 117647 baud
+        link_limit = baud / (19 * 10)
+        assert top <= link_limit
+        # frames already on their way were sampled at the old rate; wait for 20 at the new one
+        new_period = 1e6 / top
+        run = 0
+        while run < 20:
+            s = client.read(2, timeout=10)
+            run = run + 1 if abs(np.diff(s.t_us)[0] - new_period) < 1 else 0
+        before, status0 = client.stats, client.status()
+        s = client.read(5 * top, timeout=60)       # 5 s at the top rate
+        after, status = client.stats, client.status()
+        assert after.lost == before.lost and after.rejected == before.rejected
+        assert np.all(np.diff(s.seq.astype(int)) % 65536 == 1)
+        assert status.tx_dropped == status0.tx_dropped and status.overruns == status0.overruns
+        period_us = np.diff(s.t_us).mean()
+        assert abs(1e6 / period_us / top - 1) < 0.001
+
+
+def test_host_that_stops_reading_loses_whole_frames_counted_exactly(emu):
+    """A raw pyserial host that stops reading: the pty and the bridge buffer fill, the bridge
+    drops bytes (as the Mega's USB chip does), and when the host reads again its decoder counts
+    exactly the frames that were hit, and accepts none that was damaged."""
+    from emulator import EmulatorConfig
+    from emulator.measure import damaged_frames
+    from emulator.trace import FAULT
+
+    emu.close()
+    cfg = EmulatorConfig(block_when_full=False, link_buffer=4096)
+    with Emulator(config=cfg) as emu:
+        emu.start_trace([TX, FAULT, RESET])
+        with serial.Serial(emu.port, 115200, timeout=2.0) as host:
+            dec = FrameDecoder()
+            emu.advance(200)                       # reset on open, banner
+            got = dec.feed(host.read(emu.counters().delivered))
+            assert got.lines[0].startswith("BOOT")
+            emu.advance(30_000)                    # 30 s with nobody reading
+            c = emu.counters()
+            assert c.dropped_overflow > 0
+            delivered_before = c.delivered
+            rest = host.read(delivered_before - len(got.seq) * 19 - sum(len(l) + 1 for l in got.lines))
+            emu.advance(500)                       # reading again
+            more = host.read(emu.counters().delivered - delivered_before)
+            out = dec.feed(rest + more)
+        tr = emu.take_trace().since_last_reset()
+        wire = wire_frames(tr, emu.counters().cycles_per_byte)
+        bad = damaged_frames(wire, tr)
+        assert bad.sum() > 100
+        expected = wire.seq[~bad]
+        received = np.concatenate([got.seq, out.seq]).astype(np.int64)
+        assert np.array_equal(received, expected[:len(received)])
+        assert dec.stats.lost == bad[:np.searchsorted(wire.seq, received[-1]) + 1].sum()
