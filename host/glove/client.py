@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import errno
 import logging
+import os
 import queue
 import threading
 import time
@@ -81,6 +82,12 @@ class ClientConfig:
     buffer_s: float = 60.0  # unread samples kept per reader (read(), iterators) before the oldest go
     exclusive: bool = True  # lock the port so a second program cannot read it at the same time
     read_timeout_s: float = 0.05  # how often the reader thread looks up when the line is silent
+    # After each read the reader lets bytes gather this long before the next one: a sample then
+    # waits at most this long on the host (the real board's USB bridge already sends in ~4 ms
+    # bursts). It turns thousands of wake-ups a second on a link that trickles byte by byte (the
+    # emulator's pty, some USB adapters) into ~120, which keeps a 350 Hz stream under 5 % of a
+    # core. 0: block in pyserial's read and take bytes as they come (lowest latency, more CPU).
+    coalesce_s: float = 0.008
 
 
 @dataclass
@@ -575,9 +582,17 @@ class GloveClient:
 
     def _run(self) -> None:
         ser = self._ser
+        coalesce = self.config.coalesce_s
+        eof = 0
         while not self._stop.is_set():
             try:
-                data = ser.read(max(1, ser.in_waiting))
+                data = self._read_some(ser, coalesce > 0)
+                # End of file on a tty is a hang-up; one alone can be a glitch of the other end
+                # (the emulator's pty, a USB hub), several in a row mean the device is gone.
+                eof = eof + 1 if data == b"" else 0
+                if eof >= 3:
+                    eof = 0
+                    raise serial.SerialException("the device hung up")
             except Exception as e:  # unplugged: SerialException/OSError; closed under us: others
                 if self._stop.is_set():
                     break
@@ -587,6 +602,24 @@ class GloveClient:
                 continue
             if data:
                 self._process(self._decoder.feed(data))
+            if coalesce > 0:
+                time.sleep(coalesce)  # cheaper than an Event wait; close() waits it out
+
+    @staticmethod
+    def _read_some(ser: serial.SerialBase, poll: bool) -> bytes | None:
+        """What has arrived. On a POSIX port, one non-blocking read() of the descriptor: at 350 Hz
+        this loop runs ~250 times a second, and pyserial's read() adds a select() and a timeout
+        object to each, which is most of the reader's CPU. Elsewhere (socket://, Windows), pyserial.
+        """
+        fd = getattr(ser, "fd", None)
+        if poll and isinstance(fd, int) and fd >= 0:
+            try:
+                data = os.read(fd, 65536)
+            except BlockingIOError:
+                return None  # nothing waiting
+            return data  # b"" is end of file: the caller decides whether the device is gone
+
+        return ser.read(max(1, ser.in_waiting)) or None  # b"" here is a timeout, not end of file
 
     def _lost(self, exc: Exception) -> serial.SerialBase | None:
         self._connected.clear()

@@ -54,6 +54,7 @@ _HIGH_LIMIT = (pd.ADC_MAX >> 8) + 1
 # Below this many back-to-back candidate frames the plain-Python check is faster than numpy's
 # per-call overhead (a 350 Hz stream arrives as bursts of a few frames).
 _BULK_MIN = 24
+_BULK_WINDOW = 64
 # A text line from the device is short; longer runs of non-frame bytes are noise, kept bounded.
 _LINE_LIMIT = 512
 _SEQ_MOD = 1 << 16
@@ -212,11 +213,19 @@ class FrameDecoder:
                     nfr += 1
                     # In step with the stream now: check the back-to-back frames that follow in
                     # bulk (only here, so a damaged region is never bulk-checked byte by byte).
-                    if n - pos >= FRAME_LENGTH * self._bulk_min:
-                        good = self._bulk_run(buf, pos, n)
+                    # In windows that start at _BULK_WINDOW frames and double while the run
+                    # holds: on a damaged link a run ends early, and checking the whole rest of a
+                    # big buffer after every damaged frame would be quadratic.
+                    frames_in_window = _BULK_WINDOW
+                    while n - pos >= FRAME_LENGTH * self._bulk_min:
+                        window = min(n, pos + FRAME_LENGTH * frames_in_window)
+                        good = self._bulk_run(buf, pos, window)
                         chunks.append(buf[pos:pos + good * FRAME_LENGTH])
                         pos += good * FRAME_LENGTH
                         nfr += good
+                        if pos + FRAME_LENGTH <= window:
+                            break  # the run ended inside the window: scan from here
+                        frames_in_window *= 2
                 else:
                     # Not a frame start: give up only this byte; a true frame may begin inside.
                     self.stats.rejected += 1
@@ -301,15 +310,24 @@ class FrameDecoder:
         seq = arr["seq"].astype(np.uint16)
         t_us = arr["t_us"].astype(np.uint32)
         readings = arr["readings"].astype(np.uint16)
-        s = seq.astype(np.int64)
-        prev = np.empty_like(s)
-        prev[1:] = s[:-1]
-        prev[0] = s[0] - 1 if self._last_seq is None else self._last_seq
-        for k in restarts:
-            if k < len(s):
-                prev[k] = s[k] - 1
-        lost = int(((s - prev - 1) % _SEQ_MOD).sum())
-        self._last_seq = None if restarts and restarts[-1] == len(s) else int(s[-1])
+        n = len(seq)
+        if n <= 32:  # a burst of a live stream: plain Python beats numpy's per-call overhead
+            s = seq.tolist()
+            prev = [s[0] - 1 if self._last_seq is None else self._last_seq] + s[:-1]
+            for k in restarts:
+                if k < n:
+                    prev[k] = s[k] - 1
+            lost = sum((a - b - 1) % _SEQ_MOD for a, b in zip(s, prev))
+        else:
+            s = seq.astype(np.int64)
+            prev = np.empty_like(s)
+            prev[1:] = s[:-1]
+            prev[0] = s[0] - 1 if self._last_seq is None else self._last_seq
+            for k in restarts:
+                if k < n:
+                    prev[k] = s[k] - 1
+            lost = int(((s - prev - 1) % _SEQ_MOD).sum())
+        self._last_seq = None if restarts and restarts[-1] == n else int(s[-1])
         self.stats.frames += len(seq)
         self.stats.lost += lost
         return Frames(seq, t_us, readings, lines, lost, line_at)

@@ -94,9 +94,16 @@ class TimeUnwrapper:
         self._last = 0
 
     def __call__(self, t_us: np.ndarray) -> np.ndarray:
+        if len(t_us) <= 32:  # a live burst: plain Python is faster than numpy here
+            out, last_raw, last = [], self._last_raw, self._last
+            for r in np.asarray(t_us).tolist():
+                last = r if last_raw is None else last + (r - last_raw) % _WRAP
+                last_raw = r
+                out.append(last)
+            if out:
+                self._last_raw, self._last = last_raw, last
+            return np.array(out, dtype=np.int64)
         raw = np.asarray(t_us, dtype=np.int64)
-        if raw.size == 0:
-            return raw.copy()
         prev = np.empty_like(raw)
         prev[1:] = raw[:-1]
         if self._last_raw is None:

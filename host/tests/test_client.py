@@ -278,3 +278,13 @@ def test_banner_after_a_cut_line_is_found(fake_glove):
             os.write(g.master, b"STATUS fraBOOT glove fw=1.0.0 proto=1 reset=BROWNOUT\n" + g.info_line().encode() + b"\n")
         assert events.get(timeout=5) == "reset"
         assert c.boot.reset_cause == ("BROWNOUT",)
+
+
+@pytest.mark.parametrize("chunk", [1, 3, 100])
+def test_time_unwrapper_across_the_u32_wrap(chunk):
+    from glove.samples import TimeUnwrapper
+    true = np.arange(200, dtype=np.int64) * 2857 + (1 << 32) - 100 * 2857
+    raw = true % (1 << 32)
+    u = TimeUnwrapper()
+    out = np.concatenate([u(raw[i:i + chunk]) for i in range(0, len(raw), chunk)])
+    assert np.array_equal(out, true)

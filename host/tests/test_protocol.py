@@ -277,3 +277,14 @@ def test_line_positions_and_boot_restarts_seq_without_loss():
     dec = FrameDecoder()
     dec.feed(f(700, 0, [0] * 5) + b"BOOT glove fw=1.0.0 proto=1 reset=EXTERNAL\n")
     assert dec.feed(f(0, 0, [0] * 5)).lost == 0
+
+
+@pytest.mark.parametrize("n", [3, 40])
+def test_small_and_large_batches_count_the_same(n):
+    """The plain-Python path (live bursts) and the numpy path (big chunks) agree on lost frames."""
+    seqs = [(65530 + 3 * i) % 65536 for i in range(n)]
+    data = b"".join(protocol.encode_frame(s, 0, [0] * 5) for s in seqs)
+    dec = FrameDecoder()
+    out = dec.feed(data)
+    assert out.lost == 2 * (n - 1)
+    assert dec.feed(protocol.encode_frame((seqs[-1] + 1) % 65536, 0, [0] * 5)).lost == 0
