@@ -10,8 +10,10 @@ the array sizes, would exceed --max-reference-gb are skipped with the estimate p
 reference's fit is independent per demonstration, so beyond --reference-demos demonstrations it is
 timed on that many and scaled (marked with ~); --full-reference times all of them.
 
-Times are the best of --repeats runs (one run for the slow reference); peak memory is measured
-with tracemalloc, which numpy reports its array allocations to, in a separate run.
+Times are CPU time of the process (--clock wall for elapsed time; the last line gives both for
+the largest size), best of --repeats runs (one run for the slow reference), with one BLAS thread
+for both libraries. Peak memory is measured with tracemalloc, which numpy reports its array
+allocations to, in a separate run.
 """
 from __future__ import annotations
 
@@ -43,25 +45,25 @@ def make_demos(n_demos: int, n_joints: int, n_steps: int, seed: int = 0) -> list
     return demos
 
 
-def best_time(fn: Callable[[], object], repeats: int) -> float:
-    """Best wall time of `repeats` calls after one warm-up call, in seconds."""
+def best_time(fn: Callable[[], object], repeats: int, clock: Callable[[], float] = time.process_time) -> float:
+    """Best time of `repeats` calls after one warm-up call, in seconds, on `clock`."""
     fn()
     best = np.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return best
 
 
-def timed_peak(fn: Callable[[], object]) -> tuple[float, float]:
+def timed_peak(fn: Callable[[], object], clock: Callable[[], float] = time.process_time) -> tuple[float, float]:
     """(seconds, peak bytes) of one call, with tracemalloc on (for slow, allocation-heavy calls)."""
     gc.collect()
     tracemalloc.start()
     try:
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        elapsed = time.perf_counter() - t0
+        elapsed = clock() - t0
         return elapsed, tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
@@ -128,7 +130,7 @@ class Reference:
         return mp
 
 
-def run(args: argparse.Namespace) -> list[Row]:
+def run(args: argparse.Namespace, wall: dict) -> list[Row]:
     rows: list[Row] = []
     limit = args.max_reference_gb * 1e9
     say = (lambda msg: print(msg, file=sys.stderr, flush=True)) if not args.quiet else (lambda msg: None)
@@ -139,15 +141,20 @@ def run(args: argparse.Namespace) -> list[Row]:
             n = args.samples
             say(f"K={k}, {n_demos} demos: ours ...")
             model = ProMP.fit(demos, k)
-            t_fit = best_time(lambda: ProMP.fit(demos, k), args.repeats)
-            t_first = best_time(lambda: (model._grid_cache.clear(), model.mean_trajectory(n)), args.repeats)
-            t_mean = best_time(lambda: model.mean_trajectory(n), args.repeats)
-            t_std = best_time(lambda: model.std_trajectory(n), args.repeats)
+            t_fit = best_time(lambda: ProMP.fit(demos, k), args.repeats, args.clock_fn)
+            t_first = best_time(lambda: (model._grid_cache.clear(), model.mean_trajectory(n)), args.repeats, args.clock_fn)
+            t_mean = best_time(lambda: model.mean_trajectory(n), args.repeats, args.clock_fn)
+            t_std = best_time(lambda: model.std_trajectory(n), args.repeats, args.clock_fn)
             m_ours = max(peak(lambda: ProMP.fit(demos, k)), peak(lambda: model.mean_trajectory(n)),
                          peak(lambda: model.std_trajectory(n)))
-            t_em, m_em = timed_peak(lambda: ProMP.fit(demos, k, method="em", max_iter=args.em_iter, tol=0.0))
+            t_em, m_em = timed_peak(lambda: ProMP.fit(demos, k, method="em", max_iter=args.em_iter, tol=0.0), args.clock_fn)
             t_em = min(t_em, best_time(lambda: ProMP.fit(demos, k, method="em", max_iter=args.em_iter, tol=0.0),
-                                       max(1, args.repeats // 3)))
+                                       max(1, args.repeats // 3), args.clock_fn))
+            if n_demos == max(args.demos):  # the goals are about wall-clock time: measure it too
+                wall[k] = (best_time(lambda: ProMP.fit(demos, k), args.repeats, time.perf_counter),
+                           best_time(lambda: model.std_trajectory(n), args.repeats, time.perf_counter),
+                           best_time(lambda: ProMP.fit(demos, k, method="em", max_iter=args.em_iter, tol=0.0),
+                                     1, time.perf_counter))
 
             ref = None if args.no_reference else Reference(args.joints, k, n)
             r_fit = r_mean = r_std = r_em = None
@@ -160,7 +167,7 @@ def run(args: argparse.Namespace) -> list[Row]:
                     timed = demos if (args.full_reference or n_demos <= args.reference_demos) \
                         else demos[:args.reference_demos]
                     say(f"K={k}, {n_demos} demos: movement_primitives fit on {len(timed)} demos ...")
-                    secs, mem = timed_peak(lambda: ref.fit(timed))
+                    secs, mem = timed_peak(lambda: ref.fit(timed), args.clock_fn)
                     r_fit = secs * n_demos / len(timed)
                     ref_fit_s = ("~" if len(timed) < n_demos else "") + fmt_ms(r_fit)
                     if len(timed) < n_demos:
@@ -168,8 +175,8 @@ def run(args: argparse.Namespace) -> list[Row]:
                     m_ref = max(m_ref, mem)
                     mp = ref.fit(demos[:2]).from_weight_distribution(model.weight_mean, model.weight_cov)
                     t = np.linspace(0.0, 1.0, n)
-                    r_mean, mem = timed_peak(lambda: mp.mean_trajectory(t.copy()))
-                    r_mean = min(r_mean, best_time(lambda: mp.mean_trajectory(t.copy()), 2))
+                    r_mean, mem = timed_peak(lambda: mp.mean_trajectory(t.copy()), args.clock_fn)
+                    r_mean = min(r_mean, best_time(lambda: mp.mean_trajectory(t.copy()), 2, args.clock_fn))
                     ref_mean_s = fmt_ms(r_mean)
                     m_ref = max(m_ref, mem)
                     if ref.std_bytes() > limit:
@@ -177,7 +184,7 @@ def run(args: argparse.Namespace) -> list[Row]:
                     else:
                         if std_ref is None:  # its cost does not depend on the number of demos
                             say(f"K={k}: movement_primitives var_trajectory (~{ref.std_bytes() / 1e9:.1f} GB) ...")
-                            std_ref = timed_peak(lambda: np.sqrt(mp.var_trajectory(t.copy())))
+                            std_ref = timed_peak(lambda: np.sqrt(mp.var_trajectory(t.copy())), args.clock_fn)
                             gc.collect()
                         r_std, mem = std_ref
                         ref_std_s = fmt_ms(r_std)
@@ -186,7 +193,7 @@ def run(args: argparse.Namespace) -> list[Row]:
                     ref_em_s = f"skipped: would need {ref.em_bytes(n_demos) / 1e9:.0f} GB"
                 else:
                     say(f"K={k}, {n_demos} demos: movement_primitives EM ...")
-                    r_em, _ = timed_peak(lambda: ref.em(demos, args.em_iter))
+                    r_em, _ = timed_peak(lambda: ref.em(demos, args.em_iter), args.clock_fn)
                     ref_em_s = fmt_ms(r_em)
             add = lambda q, o, r, rr: rows.append(Row(k, n_demos, q, o, r, rr))  # noqa: E731
             add("fit (ridge)", fmt_ms(t_fit), ref_fit_s, ratio(r_fit, t_fit))
@@ -212,7 +219,7 @@ def em_reference_check(args: argparse.Namespace) -> None:
     """EM at a size movement_primitives can run: its E-step builds a dense (D n)^2 matrix per demo."""
     n, n_demos, k, iters = args.em_ref_samples, 2, args.basis[0], args.em_ref_iter
     demos = make_demos(n_demos, args.joints, n, seed=3)
-    ours = best_time(lambda: ProMP.fit(demos, k, method="em", max_iter=iters, tol=0.0), args.repeats)
+    ours = best_time(lambda: ProMP.fit(demos, k, method="em", max_iter=iters, tol=0.0), args.repeats, args.clock_fn)
     line = (f"EM at {args.joints} joints x {n} samples x {n_demos} demos, K={k}, {iters} iterations: "
             f"ours {fmt_ms(ours)}")
     if not args.no_reference:
@@ -221,7 +228,7 @@ def em_reference_check(args: argparse.Namespace) -> None:
             line += f", movement_primitives skipped: would need {ref.em_bytes(n_demos) / 1e9:.1f} GB"
         else:
             print(f"movement_primitives EM at {n} samples ...", file=sys.stderr, flush=True)
-            secs, mem = timed_peak(lambda: ref.em(demos, iters))
+            secs, mem = timed_peak(lambda: ref.em(demos, iters), args.clock_fn)
             line += f", movement_primitives {fmt_ms(secs)} (peak {fmt_mb(mem)}), ratio {ratio(secs, ours)}"
     print(line)
 
@@ -232,8 +239,8 @@ def varied_lengths_check(args: argparse.Namespace) -> None:
     rng = np.random.default_rng(4)
     lengths = rng.integers(int(args.samples * 0.8), int(args.samples * 1.2), n_demos)
     demos = [make_demos(1, args.joints, int(n), seed=i)[0] for i, n in enumerate(lengths)]
-    fit = best_time(lambda: ProMP.fit(demos, k), max(1, args.repeats // 2))
-    em_time = best_time(lambda: ProMP.fit(demos, k, method="em", max_iter=args.em_iter, tol=0.0), 1)
+    fit = best_time(lambda: ProMP.fit(demos, k), max(1, args.repeats // 2), args.clock_fn)
+    em_time = best_time(lambda: ProMP.fit(demos, k, method="em", max_iter=args.em_iter, tol=0.0), 1, args.clock_fn)
     print(f"{n_demos} demos of {len(set(lengths.tolist()))} different lengths ({lengths.min()}-{lengths.max()} "
           f"samples), K={k}: fit {fmt_ms(fit)}, EM {args.em_iter} iterations {fmt_ms(em_time)} "
           f"(EM costs one posterior per distinct length; glove.promp.resample equalizes them)")
@@ -283,6 +290,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--em-ref-samples", type=int, default=300,
                         help="samples per demo for the EM comparison movement_primitives can run")
     parser.add_argument("--em-ref-iter", type=int, default=3, help="EM iterations for that comparison")
+    parser.add_argument("--clock", choices=["cpu", "wall"], default="cpu",
+                        help="cpu: CPU time of this process (default; other jobs on a shared machine "
+                             "do not count), wall: elapsed time")
     parser.add_argument("--blas-threads", type=int, default=1,
                         help="BLAS threads for both libraries (the bench re-runs itself with "
                              "OPENBLAS_NUM_THREADS set; threads fight on a shared 2-core machine)")
@@ -304,22 +314,29 @@ def main(argv: list[str] | None = None) -> int:
     if args.quick:
         args.samples, args.demos, args.basis, args.repeats = 300, [2, 10], [20], 3
         args.em_iter, args.em_ref_samples, args.em_ref_iter = 3, 100, 2
+    args.clock_fn = time.process_time if args.clock == "cpu" else time.perf_counter
     print(f"ProMP bench: {args.joints} joints x {args.samples} samples per demonstration, "
-          f"same length; ours best of {args.repeats}, movement_primitives 1 run; "
-          f"threads: OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}, "
-          f"{os.cpu_count()} cpus, load {os.getloadavg()[0]:.1f}")
-    rows = run(args)
+          f"same length; {'CPU' if args.clock == 'cpu' else 'wall-clock'} times, ours best of "
+          f"{args.repeats}, movement_primitives 1 run; OPENBLAS_NUM_THREADS="
+          f"{os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}, {os.cpu_count()} cpus, load "
+          f"{os.getloadavg()[0]:.1f}")
+    wall: dict = {}
+    rows = run(args, wall)
     em_reference_check(args)
     varied_lengths_check(args)
     conditioning_check(args)
     full = [r for r in rows if r.n_demos == max(args.demos)]
     if full:
         def worst(q):
-            vals = [r.ours for r in full if r.quantity == q]
-            return ", ".join(vals)
-        print(f"largest size ({max(args.demos)} demos), K={'/'.join(map(str, args.basis))}: fit {worst('fit (ridge)')} "
-              f"(goal < 10 ms), std {worst('std trajectory')} (goal < 50 ms), peak "
-              f"{worst('peak memory')} (goal < 200 MB), EM {worst(f'EM, {args.em_iter} iterations')} (goal < 1 s)")
+            return ", ".join(r.ours for r in full if r.quantity == q)
+
+        def walls(i):
+            return ", ".join(fmt_ms(wall[k][i]) for k in args.basis)
+        print(f"largest size ({max(args.demos)} demos), K={'/'.join(map(str, args.basis))}: "
+              f"fit {worst('fit (ridge)')} (wall {walls(0)}; goal < 10 ms), "
+              f"std {worst('std trajectory')} (wall {walls(1)}; goal < 50 ms), "
+              f"peak {worst('peak memory')} (goal < 200 MB), "
+              f"EM {worst(f'EM, {args.em_iter} iterations')} (wall {walls(2)}; goal < 1 s)")
     return 0
 
 

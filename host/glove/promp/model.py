@@ -124,6 +124,8 @@ class ProMP:
             raise ValueError(f"prior_std must be >= 0, got {prior_std}")
         if not (np.isfinite(prior_strength) and prior_strength >= 0):
             raise ValueError(f"prior_strength must be >= 0, got {prior_strength}")
+        if method == "em" and prior_std == 0:
+            raise ValueError("EM needs prior_std > 0: it starts from a full-rank covariance")
         basis = basis if basis is not None else GaussianBasis(n_basis)
         groups, n_joints = _statistics(demos, basis, times, ridge)
         k = basis.n_basis
@@ -134,7 +136,11 @@ class ProMP:
         for g in groups:
             # The K x K system is well conditioned (normalized, overlapping Gaussians), so one
             # inverse applied to every demonstration is as accurate as separate solves, and faster.
-            chol = linalg.cho_factor(g.gram + ridge * np.eye(k), lower=True, check_finite=False)
+            try:
+                chol = linalg.cho_factor(g.gram + ridge * np.eye(k), lower=True, check_finite=False)
+            except linalg.LinAlgError:
+                raise ValueError("the basis functions are linearly dependent on these samples "
+                                 "(too wide for n_basis, or too few samples): raise `ridge`") from None
             inv = linalg.cho_solve(chol, np.eye(k), check_finite=False)
             w = np.matmul(g.rhs.reshape(-1, n_joints, k), inv).reshape(-1, n_joints * k)
             gw = em._block_apply(g.gram, w.T, n_joints).T
@@ -159,8 +165,6 @@ class ProMP:
         noise = max(sse / n_total, noise_floor)
         report = FitReport("ridge", n_demos, float(ridge), float(prior_std))
         if method == "em":
-            if prior_std == 0:
-                raise ValueError("EM needs prior_std > 0: it starts from a full-rank covariance")
             result = em.fit(groups, mean, cov, noise, n_joints, prior_var=prior_std**2,
                             prior_strength=float(prior_strength), noise_floor=noise_floor,
                             max_iter=max_iter, tol=tol)

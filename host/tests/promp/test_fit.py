@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from movement_primitives.promp import ProMP as ReferenceProMP
 
-from glove.promp import ProMP
+from glove.promp import GaussianBasis, ProMP
 
 from .conftest import make_demos
 
@@ -119,6 +119,8 @@ def test_malformed_demonstrations_are_rejected():
         ProMP.fit(demos, 8, times=[np.arange(100)] * 2)
     with pytest.raises(ValueError, match="increasing"):
         ProMP.fit(demos, 8, times=[np.zeros(100)] * 3)
+    with pytest.raises(ValueError, match="linearly dependent"):
+        ProMP.fit(demos, basis=GaussianBasis(8, width=1e6), ridge=0.0)
     # Short demonstrations work with a real ridge, and the result is finite.
     short = ProMP.fit([d[:5] for d in demos], 8, ridge=1e-3)
     assert np.all(np.isfinite(short.weight_mean)) and np.all(np.isfinite(short.std_trajectory(20)))
