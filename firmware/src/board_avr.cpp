@@ -8,9 +8,9 @@
  *   motor 2  D5 = PE3 = OC3A
  *   USB serial  UART0 (D0/D1), 115200 baud with U2X
  * Timers: Timer0 millis() (Arduino core), Timer1 sampling (CTC, /8), Timers 3 and 4 motor PWM
- * (8-bit phase correct, /1 = 31.4 kHz), watchdog 250 ms.
+ * (8-bit phase correct, /1 = 31.4 kHz), watchdog 250 ms (interrupt, then reset).
  *
- * Interrupt handlers here: TIMER1_COMPA (sampling instants), ADC (scan), USART0_RX, USART0_UDRE.
+ * Interrupt handlers here: TIMER1_COMPA (sampling instants), ADC (scan), USART0_RX, USART0_UDRE, WDT.
  * State they share with the main loop is listed with each. */
 #include <Arduino.h>
 #include <avr/interrupt.h>
@@ -29,14 +29,26 @@
  * MCUSR is read in .init3, before the C runtime clears .bss and long before setup(): after a
  * watchdog reset the watchdog stays enabled (at its shortest timeout) and must be turned off at
  * once, or it would reset the MCU again before main() starts. The flags are kept in .noinit so the
- * .bss clearing that follows does not wipe them. */
+ * .bss clearing that follows does not wipe them.
+ *
+ * The Mega's stock bootloader (stk500v2) runs first, and it clears MCUSR itself, so on a board
+ * flashed over USB the flags are usually gone (the banner then says UNKNOWN). A watchdog reset is
+ * still recognised: the watchdog runs in interrupt-and-reset mode, and its interrupt, which comes
+ * first, leaves a marker in .noinit RAM (which a reset does not clear, and the bootloader does not
+ * touch: its variables sit at the bottom of RAM, its stack at the top). */
+#define BOARD_WDT_MARKER 0x57444F47UL /* "WDOG" */
 static uint8_t board_mcusr __attribute__((section(".noinit")));
+static volatile uint32_t board_wdt_marker __attribute__((section(".noinit")));
 
 extern "C" void board_capture_reset(void) __attribute__((naked, used, section(".init3")));
 extern "C" void board_capture_reset(void) {
-  board_mcusr = MCUSR;
+  uint8_t flags = MCUSR;
   MCUSR = 0;
   wdt_disable();
+  /* After power-on RAM holds noise: a 32-bit marker matches by chance once in 4e9 power-ups. */
+  if (board_wdt_marker == BOARD_WDT_MARKER && !(flags & _BV(PORF))) flags |= _BV(WDRF);
+  board_wdt_marker = 0;
+  board_mcusr = flags;
 }
 
 uint8_t board_reset_causes(void) {
@@ -289,6 +301,19 @@ void board_watchdog_start(void) {
 #else
 #error "map CONFIG_WATCHDOG_MS onto a WDTO_ constant here"
 #endif
+  WDTCSR |= _BV(WDIE); /* interrupt first, then reset (WDIE needs no timed sequence) */
+}
+
+/* The main loop missed the watchdog for 250 ms: it is stuck. Motors off now, leave the marker for
+ * the next banner, and make the reset come in 16 ms rather than another 250. */
+ISR(WDT_vect) {
+  TCCR3A = _BV(WGM30); /* compare outputs disconnected: the pins follow PORT, which is low */
+  TCCR4A = _BV(WGM40);
+  PORTE &= (uint8_t) ~(_BV(PE3) | _BV(PE4) | _BV(PE5));
+  PORTH &= (uint8_t) ~(_BV(PH3) | _BV(PH4));
+  board_wdt_marker = BOARD_WDT_MARKER;
+  WDTCSR = _BV(WDCE) | _BV(WDE);
+  WDTCSR = _BV(WDE); /* reset mode, 16 ms */
 }
 
 void board_watchdog_feed(void) { wdt_reset(); }

@@ -9,6 +9,7 @@ figures are deterministic.
 """
 from __future__ import annotations
 
+import os
 import struct
 import subprocess
 from dataclasses import dataclass, field
@@ -60,7 +61,8 @@ class Run:
         return [t for _, t in self.lines]
 
 
-def run(elf: Path, seconds: float, script: list[tuple[float, str]] | None = None, tmp: Path | None = None) -> Run:
+def run(elf: Path, seconds: float, script: list[tuple[float, str]] | None = None, tmp: Path | None = None,
+        bootloader_clears_mcusr: bool = False) -> Run:
     """Run the ELF for `seconds` of simulated time; script entries are (time_s, bytes to send) or
     (time_s, None) to sample the PWM registers."""
     args = [str(HIL), str(elf), str(seconds)]
@@ -69,7 +71,8 @@ def run(elf: Path, seconds: float, script: list[tuple[float, str]] | None = None
         path = tmp / "script.txt"
         path.write_text("".join(f"{t} {'pwm' if b is None else b.encode('latin-1').hex()}\n" for t, b in script))
         args.append(str(path))
-    out = subprocess.run(args, check=True, capture_output=True, text=True, timeout=120).stdout
+    env = dict(os.environ, HIL_BOOTLOADER_CLEARS_MCUSR="1" if bootloader_clears_mcusr else "0")
+    out = subprocess.run(args, check=True, capture_output=True, text=True, timeout=120, env=env).stdout
     r = Run()
     stream: list[tuple[int, int]] = []
     for line in out.splitlines():
@@ -211,16 +214,21 @@ def test_commands_on_the_wire(tmp_path: Path):
     assert all(f.cycle < ok_e + 19 * 1360 for f in r.frames)
 
 
-def test_watchdog_resets_a_stalled_loop_and_the_banner_says_so():
-    r = run(STALL_ELF, 2.0)
+def test_watchdog_resets_a_stalled_loop_and_the_banner_says_so(tmp_path: Path):
+    # Motors running when the loop stalls: the watchdog interrupt switches them off before the reset.
+    r = run(STALL_ELF, 2.0, [(0.3, "T 10000\nM 9 9 9 9 9\n"), (0.45, None), (0.77, None)], tmp_path)
     boots = [(c, t) for c, t in r.lines if t.startswith("BOOT")]
     assert len(boots) == 2, r.texts()
     assert "reset=WATCHDOG" not in boots[0][1]
     assert boots[1][1].endswith("reset=WATCHDOG")
     stall_ms = boots[1][0] / 16000
     print(f"\nstalled at 500 ms, watchdog reset banner at {stall_ms:.0f} ms")
-    assert 500 + 200 < stall_ms < 500 + 400  # 250 ms watchdog (+-20 % oscillator tolerance), + banner
+    # The watchdog interrupt comes 250 ms into the stall (motors off, marker set) and asks for the
+    # reset 16 ms later; simavr 1.6 ignores that change and resets after a second 250 ms period.
+    # Either way the banner follows within ~20 ms of the reset.
+    assert 500 + 250 < stall_ms < 500 + 250 + 250 + 60
     # No frames during the stall; after the reset it streams again (and does not stall twice).
+    assert [p for _, p in r.pwm] == [[9, 9, 9, 9, 9], [0, 0, 0, 0, 0]]
     second = [f for f in r.frames if f.cycle > boots[1][0]]
     assert second and second[0].seq == 0
     assert len(second) > 0.9 * 350 * (2.0 - stall_ms / 1000)
@@ -252,3 +260,11 @@ def test_highest_rate_with_a_busy_host(tmp_path: Path):
 def test_cpu_load_leaves_room(stream10: Run):
     print(f"\nCPU awake {100 * stream10.cpu_load:.1f} % of the time streaming at 350 Hz (idle sleep otherwise)")
     assert 0.01 < stream10.cpu_load < 0.5
+
+
+def test_watchdog_reset_is_recognised_when_the_bootloader_clears_the_flags():
+    """The Mega's stk500v2 bootloader zeroes MCUSR before the firmware runs; the watchdog interrupt's
+    RAM marker still tells the next banner it was the watchdog, and a power-on stays UNKNOWN."""
+    r = run(STALL_ELF, 1.5, bootloader_clears_mcusr=True)
+    boots = [t for t in r.texts() if t.startswith("BOOT")]
+    assert boots == ["BOOT glove fw=1.0.0 proto=1 reset=UNKNOWN", "BOOT glove fw=1.0.0 proto=1 reset=WATCHDOG"]

@@ -6,6 +6,8 @@
  *
  * SCRIPT lines: "<seconds> <hex bytes>" -- bytes the host sends at that time (paced at the UART's
  * byte time, 10 bits at 117647 baud), or "<seconds> pwm" to print the motor compare registers then.
+ * With HIL_BOOTLOADER_CLEARS_MCUSR=1 in the environment, MCUSR is zeroed at power-on and after every
+ * reset before the firmware runs, as the Mega's stk500v2 bootloader does.
  * Flex channel c reads (c + 1) * 700 mV + (seconds * 1000) mod 100 mV, so readings change over time.
  *
  * Output lines:
@@ -28,6 +30,7 @@
 #define BYTE_CYCLES 1360 /* 10 bits at 117647 baud = 85 us */
 
 /* ATmega2560 data-space addresses (datasheet, register summary). */
+#define REG_MCUSR 0x54
 #define REG_TCCR3A 0x90
 #define REG_OCR3AL 0x98
 #define REG_OCR3BL 0x9A
@@ -137,6 +140,9 @@ int main(int argc, char **argv) {
   for (int c = 0; c < 8; c++) adc_in[c] = avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0 + c);
   avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_OUT_TRIGGER), on_adc, NULL);
 
+  const char *clear = getenv("HIL_BOOTLOADER_CLEARS_MCUSR");
+  int bootloader_clears = clear && strcmp(clear, "1") == 0;
+  if (bootloader_clears) avr->data[REG_MCUSR] = 0;
   avr_cycle_count_t end = (avr_cycle_count_t)(atof(argv[2]) * F_CPU);
   int next_line = 0, next_byte = 0;
   avr_cycle_count_t next_send = 0;
@@ -153,7 +159,10 @@ int main(int argc, char **argv) {
       fprintf(stderr, "simavr stopped: state %d at cycle %llu\n", state, (unsigned long long)avr->cycle);
       return 1;
     }
-    if (avr->cycle < last_cycle) printf("R %llu\n", (unsigned long long)avr->cycle);
+    if (avr->cycle < last_cycle) {
+      printf("R %llu\n", (unsigned long long)avr->cycle);
+      if (bootloader_clears) avr->data[REG_MCUSR] = 0;
+    }
     last_cycle = avr->cycle;
     while (next_line < script_len && avr->cycle >= (avr_cycle_count_t)(script[next_line].at * F_CPU)) {
       script_line *s = &script[next_line];
