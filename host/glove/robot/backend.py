@@ -39,6 +39,7 @@ class RobotBackend(ABC):
 
     def __init__(self, touch_feedback: TouchFeedback = TouchFeedback()):
         self.touch_feedback = touch_feedback
+        self._index_cache: dict[tuple[str, ...] | None, np.ndarray] = {}
 
     # --- what an implementation provides -------------------------------------------------------
     @property
@@ -132,12 +133,17 @@ class RobotBackend(ABC):
         self.close()
 
     def _indices(self, names: Sequence[str] | None) -> np.ndarray:
-        if names is None:
-            return np.arange(len(self.joint_names))
-        try:
-            return np.array([self.joint_names.index(n) for n in names], dtype=int)
-        except ValueError as exc:
-            raise ValueError(f"unknown joint in {list(names)}; joints are {list(self.joint_names)}") from exc
+        key = None if names is None else tuple(names)
+        cache = self._index_cache
+        if key not in cache:   # called every tick with the same few name lists: look them up once
+            if key is None:
+                cache[key] = np.arange(len(self.joint_names))
+            else:
+                unknown = [n for n in key if n not in self.joint_names]
+                if unknown:
+                    raise ValueError(f"unknown joint(s) {unknown}; joints are {list(self.joint_names)}")
+                cache[key] = np.array([self.joint_names.index(n) for n in key], dtype=int)
+        return cache[key]
 
 
 class MujocoBackend(RobotBackend):

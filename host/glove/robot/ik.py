@@ -55,9 +55,12 @@ class ArmIK:
         self.site_id = model.site(site).id
         self.qpos_adr = np.array([model.joint(j).qposadr[0] for j in joints])
         self.dof_adr = np.array([model.joint(j).dofadr[0] for j in joints])
+        if np.array_equal(self.dof_adr, np.arange(self.dof_adr[0], self.dof_adr[0] + len(joints))):
+            self.dof_adr = slice(int(self.dof_adr[0]), int(self.dof_adr[0]) + len(joints))  # a view, no copy
         self.lower = np.array([model.joint(j).range[0] for j in joints])
         self.upper = np.array([model.joint(j).range[1] for j in joints])
         self.rest = (self.lower + self.upper) / 2 if rest is None else np.asarray(rest, float)
+        self._quat, self._e_local, self._e_rot = np.empty(4), np.empty(3), np.empty(3)
         self._jacp = np.zeros((3, model.nv))
         self._jacr = np.zeros((3, model.nv))
 
@@ -90,17 +93,22 @@ class ArmIK:
     def _error(self, q: np.ndarray, target_pos: np.ndarray, target_quat: np.ndarray | None,
                err: np.ndarray) -> tuple[float, float]:
         """Fill err with the weighted task error at q; return (position, rotation) error norms."""
-        pos, quat = self.forward(q)
-        err[:3] = target_pos - pos
-        perr = math.sqrt(err[:3] @ err[:3])
+        d = self.data
+        d.qpos[self.qpos_adr] = q
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_comPos(self.model, d)   # the Jacobian that follows needs it
+        e_pos = err[:3]
+        np.subtract(target_pos, d.site_xpos[self.site_id], out=e_pos)
+        perr = math.sqrt(e_pos @ e_pos)
         if target_quat is None:
             return perr, 0.0
-        e_local, e_rot = np.empty(3), np.empty(3)
+        quat, e_local, e_rot = self._quat, self._e_local, self._e_rot
+        mujoco.mju_mat2Quat(quat, d.site_xmat[self.site_id])
         # subQuat gives the rotation from the current to the target orientation in the site's
         # frame; the Jacobian is in the world frame, so rotate it there.
         mujoco.mju_subQuat(e_local, target_quat, quat)
         mujoco.mju_rotVecQuat(e_rot, e_local, quat)
-        err[3:] = self.config.rotation_weight * e_rot
+        np.multiply(e_rot, self.config.rotation_weight, out=err[3:])
         return perr, math.sqrt(e_rot @ e_rot)
 
     def solve(self, target_pos: np.ndarray, target_quat: np.ndarray | None = None,
