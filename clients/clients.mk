@@ -16,7 +16,7 @@ MVN_PLAIN := sed -u 's/\x1b\[0m//g'
 OCTAVE_QUIET_EXIT := 2> >(grep -v 'ignoring const execution_exception' >&2)
 
 octave-test: firmware emulator
-	@cd $(ROOT) && GLOVE_PYTHON=$(PY) octave-cli --no-gui --quiet --no-init-file \
+	@cd $(ROOT) && $(PY) clients/tests/with_emulator.py -- octave-cli --no-gui --quiet --no-init-file \
 	  --eval "addpath('clients/matlab/tests'); if run_all() > 0, error('octave client tests failed'); end" \
 	  $(OCTAVE_QUIET_EXIT)
 

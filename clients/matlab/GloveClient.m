@@ -55,6 +55,7 @@ classdef GloveClient < handle
     WantInfoAfterBoot = false;
     LastMotors = zeros(1, 5);
     LastMotorTic = [];
+    Opened = false;      % the banner is through: a BOOT from now on is a restart
   end
 
   methods
@@ -80,6 +81,9 @@ classdef GloveClient < handle
         error('glove:open', 'GloveClient: cannot open serial port %s: %s', port, err.message);
       end
       obj.Serial.Timeout = 0.05;
+      % Bytes from before the reset (the previous session's unread stream) would run into the BOOT
+      % line and make it noise; the board is still in reset now (the bootloader waits ~1.5 s).
+      flush(obj.Serial);
       try
         obj.waitForBanner(opts.BootTimeout);
       catch err
@@ -332,15 +336,7 @@ classdef GloveClient < handle
       msg = GloveProtocol.parseLine(line);
       switch msg.kind
         case 'BOOT'
-          if ~isempty(fieldnames(obj.Boot))
-            obj.Resets = obj.Resets + 1;   % the device restarted under us
-          end
-          obj.Boot = msg.fields;
-          obj.Decoder.restartSequence();
-          obj.TimeBase = 0;
-          obj.LastTus = -1;
-          obj.LastMotors = zeros(1, 5);    % a reset switches the motors off
-          obj.Expected = {};               % commands in flight died with the old firmware
+          obj.restarted(msg.fields);
           obj.WantInfoAfterBoot = true;
           obj.notifyLine(line);
           return;
@@ -348,6 +344,14 @@ classdef GloveClient < handle
           if obj.WantInfoAfterBoot
             obj.WantInfoAfterBoot = false;
             obj.Info = msg.fields;
+            return;
+          end
+          if isempty(obj.Expected)
+            % An INFO nobody asked for is the banner's, whose BOOT line was damaged (bytes of a
+            % frame cut by the reset ran into it): the device restarted all the same.
+            obj.restarted(struct());
+            obj.Info = msg.fields;
+            obj.notifyLine(line);
             return;
           end
       end
@@ -363,6 +367,18 @@ classdef GloveClient < handle
         return;
       end
       obj.notifyLine(line);
+    end
+
+    function restarted(obj, bootFields)
+      if obj.Opened
+        obj.Resets = obj.Resets + 1;     % the device restarted under us
+      end
+      obj.Boot = bootFields;
+      obj.Decoder.restartSequence();     % its seq and t_us start again: that is no loss
+      obj.TimeBase = 0;
+      obj.LastTus = -1;
+      obj.LastMotors = zeros(1, 5);      % a reset switches the motors off
+      obj.Expected = {};                 % commands in flight died with the old firmware
     end
 
     function notifyLine(obj, line)
@@ -401,12 +417,15 @@ classdef GloveClient < handle
                 'is this the glove''s port, and is the glove firmware flashed?'], obj.Port, timeout);
         end
         warning('glove:noBanner', 'GloveClient: %s sent no BOOT line (no reset on open); INFO read', obj.Port);
+      elseif isempty(fieldnames(obj.Boot))
+        warning('glove:noBanner', 'GloveClient: the BOOT line from %s was damaged; INFO read', obj.Port);
       end
       if ~isfield(obj.Info, 'proto') || obj.Info.proto ~= GloveProtocol.VERSION
         error('glove:version', 'GloveClient: the glove speaks protocol %s, this client speaks %d', ...
               num2str(obj.getfield_or(obj.Info, 'proto', '?')), GloveProtocol.VERSION);
       end
       obj.Count = 0;   % samples start once the banner is through
+      obj.Opened = true;
     end
 
     function v = getfield_or(~, s, name, default)

@@ -1,0 +1,141 @@
+function tests = test_emulator()
+  % The Octave/MATLAB client against the emulator running the real firmware, through its
+  % pseudo-terminal (started by clients/tests/with_emulator.py; skipped, saying why, without it).
+  tests = struct('name', {}, 'fn', {});
+  tests(end + 1) = struct('name', 'open waits out the reset and reads BOOT and INFO', 'fn', @banner);
+  tests(end + 1) = struct('name', 'one second of device time: 350 samples, exact timestamps, none lost', 'fn', @stream_second);
+  tests(end + 1) = struct('name', 'the callback sees every sample the matrix holds', 'fn', @callback);
+  tests(end + 1) = struct('name', 'flex voltages arrive as the right ADC readings', 'fn', @flex_readings);
+  tests(end + 1) = struct('name', 'motor PWM reaches the pins; stop clears them', 'fn', @motors);
+  tests(end + 1) = struct('name', 'safety timeout without keep-alive, none with it', 'fn', @keep_alive);
+  tests(end + 1) = struct('name', 'rate change shows in INFO and in the timestamps', 'fn', @rate);
+  tests(end + 1) = struct('name', 'a watchdog reset mid-stream is noticed, not counted as loss', 'fn', @reset_midstream);
+end
+
+function g = open_glove(emu, varargin)
+  g = GloveClient(emu.port, varargin{:});
+end
+
+function banner()
+  emu = glove_emu();
+  g = open_glove(emu);
+  c = onCleanup(@() g.close());
+  assert(strcmp(g.Boot.reset, 'EXTERNAL'), 'reset cause %s', g.Boot.reset);
+  assert(g.Boot.proto == 1 && g.Info.proto == 1, 'protocol version');
+  assert(g.Info.rate == 350 && g.Info.channels == 5 && g.Info.frame_len == 19, 'INFO fields');
+  st = g.status();
+  assert(isfield(st, 'frames') && st.frames >= 0 && st.tx_dropped == 0, 'STATUS fields');
+end
+
+function stream_second()
+  emu = glove_emu();
+  g = open_glove(emu);
+  c = onCleanup(@() g.close());
+  S = g.stream(1.0);
+  n = size(S, 1);
+  assert(n >= 350 && n <= 352, '%d samples in 1 s of device time', n);
+  assert(all(mod(diff(S(:, 2)), 65536) == 1), 'seq not consecutive');
+  dt = round(diff(S(:, 1)) * 1e6);
+  assert(all(dt == 2857 | dt == 2858), 'sample spacing %d..%d us', min(dt), max(dt));
+  assert(g.lost() == 0 && g.Decoder.Rejected == 0, 'lost %d, rejected %d', g.lost(), g.Decoder.Rejected);
+  assert(all(S(:, 3:7) >= 0 & S(:, 3:7) <= 1023), 'readings in range');
+end
+
+function callback()
+  emu = glove_emu();
+  g = open_glove(emu);
+  c = onCleanup(@() g.close());
+  seen = GloveTestCounter();
+  g.OnSample = @(s) seen.add(s.seq);
+  g.waitSamples(100, 3);
+  S = g.samples();
+  assert(isequal(seen.Values(:), S(:, 2)), 'callback saw %d samples, matrix has %d', numel(seen.Values), size(S, 1));
+end
+
+function flex_readings()
+  emu = glove_emu();
+  g = open_glove(emu);
+  c = onCleanup(@() g.close());
+  mv = [500 1500 2500 3500 4500];
+  for ch = 0:4
+    emu.ctl(sprintf('flex %d %d', ch, mv(ch + 1)));
+  end
+  g.take();
+  g.waitSamples(60, 3);          % the link holds a few ms of samples: the last 20 are after the change
+  S = g.samples();
+  S = S(end - 19:end, :);
+  want = mv / 5000 * 1024;                % ADC = Vin * 1024 / Vref (ATmega2560 datasheet)
+  got = median(S(:, 3:7), 1);
+  assert(all(abs(got - want) <= 3), 'readings [%s], want about [%s]', num2str(got), num2str(round(want)));
+end
+
+function motors()
+  emu = glove_emu();
+  g = open_glove(emu);
+  c = onCleanup(@() g.close());
+  g.setMotors([10 50 100 200 255]);        % returns once the device answered OK M
+  assert(isequal(pwm(emu), [10 50 100 200 255]), 'pins [%s]', num2str(pwm(emu)));
+  g.setMotor(2, 77);
+  assert(isequal(pwm(emu), [10 50 77 200 255]), 'pins [%s] after S', num2str(pwm(emu)));
+  g.stop();
+  assert(isequal(pwm(emu), [0 0 0 0 0]), 'pins [%s] after stop', num2str(pwm(emu)));
+  threw = '';
+  try
+    g.setMotors([0 0 0 0 256]);
+  catch err
+    threw = err.identifier;
+  end
+  assert(strcmp(threw, 'glove:range'), 'PWM 256 was not refused by the client');
+end
+
+function keep_alive()
+  emu = glove_emu();
+  g = open_glove(emu, 'KeepAlive', false);
+  c = onCleanup(@() g.close());
+  g.setMotors([0 0 0 0 120]);
+  trips0 = g.status().safety_trips;
+  g.stream(0.4);                                    % > timeout_ms of device time, no resend
+  assert(isequal(pwm(emu), zeros(1, 5)), 'motors still on after the safety timeout');
+  assert(g.status().safety_trips == trips0 + 1, 'safety trip not counted');
+  g.KeepAlive = true;
+  g.setMotors([0 0 0 0 120]);
+  g.stream(0.8);                                    % more than 3 timeouts, resent every timeout/3
+  assert(isequal(pwm(emu), [0 0 0 0 120]), 'keep-alive did not keep the motor running');
+  assert(g.status().safety_trips == trips0 + 1, 'a trip happened despite the keep-alive');
+end
+
+function rate()
+  emu = glove_emu();
+  g = open_glove(emu);
+  c = onCleanup(@() g.close());
+  g.setRate(100);
+  assert(g.Info.rate == 100 && g.Info.period_us == 10000, 'INFO after R 100');
+  g.take();
+  S = g.stream(0.3);
+  dt = round(diff(S(2:end, 1)) * 1e6);              % the first gap may straddle the change
+  assert(all(dt == 10000), 'spacing %d..%d us at 100 Hz', min(dt), max(dt));
+end
+
+function reset_midstream()
+  emu = glove_emu();
+  g = open_glove(emu);
+  c = onCleanup(@() g.close());
+  lines = GloveTestCounter();
+  g.OnLine = @(l) lines.add(l);
+  g.waitSamples(50, 3);
+  emu.ctl('reset WATCHDOG');
+  t0 = tic;
+  while g.Resets == 0
+    assert(toc(t0) < 3, 'no BOOT after the reset');
+    g.poll(0.05);
+  end
+  g.waitSamples(50, 3);
+  assert(strcmp(g.Boot.reset, 'WATCHDOG'), 'reset cause %s', g.Boot.reset);
+  assert(any(strncmp(lines.Values, 'BOOT', 4)), 'OnLine did not see the BOOT line');
+  assert(g.lost() == 0, 'the restart counted %d lost frames', g.lost());
+  assert(g.Info.rate == 350, 'INFO after the restart');
+end
+
+function d = pwm(emu)
+  d = sscanf(emu.ctl('pwm'), 'pwm %d %d %d %d %d')';
+end
