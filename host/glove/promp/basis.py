@@ -145,7 +145,8 @@ class SampledBasis:
     A normalized Gaussian is negligible far from its center, so A (n, K) is banded. The projection
     splits the grid into blocks of L steps and multiplies each block only with the few basis
     functions active in it: one batched matrix product per demonstration, about K / active times
-    fewer operations than the dense product, identical to it in double precision.
+    fewer operations than the dense product, equal to it up to rounding (the skipped terms are
+    below double precision of the sums they belong to).
     """
 
     def __init__(self, basis: GaussianBasis, phase: np.ndarray, banded: bool = True) -> None:
@@ -176,6 +177,22 @@ class SampledBasis:
                 self._scatter = scatter
                 self._n_main = n_main
                 self._tail_t = np.ascontiguousarray(vt[:, n_main:])
+
+    def project_many(self, arrays: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """(sum of y^2, A^T y) for every (n, D) array; stops at the first non-finite sum of squares.
+
+        The sum of squares comes first: NaN and inf propagate through it, so it doubles as a
+        one-pass finiteness check, and it brings y into cache for the product.
+        Returns sq (N,) and rhs (N, K, D); after a non-finite sq the remaining entries are undefined.
+        """
+        sq = np.full(len(arrays), np.nan)
+        rhs = np.empty((len(arrays), self.values.shape[1], arrays[0].shape[1]))
+        for j, y in enumerate(arrays):
+            sq[j] = np.vdot(y, y)
+            if not np.isfinite(sq[j]):
+                break
+            rhs[j] = self.project(y)
+        return sq, rhs
 
     def project(self, y: np.ndarray) -> np.ndarray:
         """A^T y for y of shape (n, D) or a stack (N, n, D): the regression's right-hand side."""

@@ -278,8 +278,14 @@ class ProMP:
         See condition_via for `within_std`.
         """
         phases = np.atleast_1d(np.asarray(phase, dtype=float))
-        values = np.asarray(value, dtype=float).reshape(phases.size, -1)
-        stds = np.broadcast_to(np.asarray(std, dtype=float), values.shape)
+        values = np.asarray(value, dtype=float)
+        if phases.ndim != 1 or values.size % max(phases.size, 1):
+            raise ValueError(f"{values.size} values do not split evenly over {phases.size} phases")
+        values = values.reshape(phases.size, -1)
+        try:
+            stds = np.broadcast_to(np.asarray(std, dtype=float), values.shape)
+        except ValueError:
+            raise ValueError(f"std of shape {np.shape(std)} does not match values {values.shape}") from None
         return self.condition_via([ViaPoint(float(p), v, joints, s)
                                    for p, v, s in zip(phases, values, stds)], within_std=within_std)
 
@@ -425,15 +431,8 @@ def _statistics(demos, basis: GaussianBasis, times, ridge: float) -> tuple[list[
             sq = np.einsum("nij,nij->n", y, y)
             rhs = sampled.project(y)  # (N, K, D)
         else:
-            sq = np.empty(len(members))
-            rhs = np.empty((len(members), k, n_joints))
-            for j, i in enumerate(members):
-                y = np.asarray(arrays[i], dtype=float)
-                sq[j] = np.vdot(y, y)  # NaN and inf propagate: a one-pass finiteness check
-                if not np.isfinite(sq[j]):
-                    break
-                rhs[j] = sampled.project(y)  # while y is still in cache
-        if rhs is None or not np.all(np.isfinite(sq)):
+            sq, rhs = sampled.project_many([np.asarray(arrays[i], dtype=float) for i in members])
+        if not np.all(np.isfinite(sq)):
             for i in members:
                 bad = np.argwhere(~np.isfinite(np.asarray(arrays[i], dtype=float)))
                 if bad.size:

@@ -93,4 +93,8 @@ def test_bad_via_points_are_rejected():
         promp.condition(0.5, [np.nan, 0, 0, 0])
     with pytest.raises(ValueError, match="within"):
         promp.condition(1.5, np.zeros(4))
+    with pytest.raises(ValueError, match="split evenly"):
+        promp.condition([0.0, 0.5], np.zeros(5))
+    with pytest.raises(ValueError, match="does not match"):
+        promp.condition(0.5, np.zeros(4), std=[1.0, 2.0])
     assert promp.condition_via([]) is promp
