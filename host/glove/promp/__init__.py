@@ -8,17 +8,18 @@ Pure numpy/scipy: nothing here knows about the glove, serial ports or a simulato
     sd = promp.std_trajectory(3001)
     start = promp.condition(0.0, q0)              # pass through q0 at the start
     gains = promp.gains(3001)                     # stiffness/damping per step and joint
+    plan = start.reproduce(15.0, 200.0)           # time, position, velocity, std, gains per step
     save(promp, "cups.npz"); promp = load("cups.npz")
 
 See docs/promp.md for the model, the estimators and the file format.
 """
 from .basis import GaussianBasis, movement_primitives_width, phase_grid, reproduction_phase, resample
 from .gains import Gains, ImpedanceLimits, impedance_gains
-from .model import DEFAULT_PRIOR_STD, FitReport, ProMP, ViaPoint
+from .model import DEFAULT_PRIOR_STD, FitReport, ProMP, Reproduction, ViaPoint
 from .storage import load, save
 
 __all__ = [
-    "DEFAULT_PRIOR_STD", "FitReport", "Gains", "GaussianBasis", "ImpedanceLimits", "ProMP",
+    "DEFAULT_PRIOR_STD", "FitReport", "Gains", "GaussianBasis", "ImpedanceLimits", "ProMP", "Reproduction",
     "ViaPoint", "impedance_gains", "load", "movement_primitives_width", "phase_grid", "plot_promp",
     "reproduction_phase", "resample", "save",
 ]

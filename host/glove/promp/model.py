@@ -18,7 +18,7 @@ import numpy as np
 from scipy import linalg
 
 from . import em
-from .basis import GaussianBasis, SampledBasis, _check_phase, phase_grid
+from .basis import GaussianBasis, SampledBasis, _check_phase, phase_grid, reproduction_phase
 
 # Default standard deviation of the isotropic prior added to every weight (see ProMP.fit).
 DEFAULT_PRIOR_STD = 1e-2
@@ -38,6 +38,23 @@ class ViaPoint:
     value: Sequence[float] | np.ndarray
     joints: Sequence[int] | None = None
     std: float | Sequence[float] | np.ndarray = 0.0
+
+
+@dataclass(frozen=True)
+class Reproduction:
+    """Everything a controller needs to replay a ProMP: one row per control step.
+
+    time (n,) in seconds from 0 to duration; phase (n,); position, velocity (per second), std,
+    stiffness and damping, each (n, D).
+    """
+
+    time: np.ndarray
+    phase: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    std: np.ndarray
+    stiffness: np.ndarray
+    damping: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -361,6 +378,15 @@ class ProMP:
         """Variance-aware impedance gains at each step: see glove.promp.gains.impedance_gains."""
         from .gains import impedance_gains
         return impedance_gains(self, steps, limits)
+
+    def reproduce(self, duration: float = 15.0, rate: float = 200.0,
+                  limits: "ImpedanceLimits | None" = None) -> Reproduction:
+        """The mean movement sampled at `rate` Hz over `duration` s, with its std and gains."""
+        z = reproduction_phase(duration, rate)
+        n = z.size  # an evenly spaced grid: pass its size so that the basis values are cached
+        g = self.gains(n, limits)
+        return Reproduction(z * duration, z, self.mean_trajectory(n), self.mean_velocity(n, duration),
+                            self.std_trajectory(n), g.stiffness, g.damping)
 
 
 def _check_duration(duration: float) -> None:

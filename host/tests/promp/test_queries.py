@@ -133,3 +133,27 @@ def test_plot_gains_writes_a_png(promp, tmp_path):
     assert len(fig.axes) == 2 and fig.axes[1].get_lines()[0].get_ydata().max() <= 5.0
     with pytest.raises(ValueError, match="joints"):
         plot_gains(promp, gains, joints=[-1])
+
+
+def test_reproduce_bundles_a_controller_plan(promp):
+    plan = promp.reproduce(duration=15.0, rate=200.0, limits=ImpedanceLimits(stiffness_max=8.0))
+    assert plan.time.shape == (3001,) and plan.time[-1] == pytest.approx(15.0)
+    assert np.allclose(np.diff(plan.time), 1 / 200)
+    assert np.allclose(plan.position, promp.mean_trajectory(3001))
+    assert np.allclose(plan.velocity, promp.mean_velocity(3001, 15.0))
+    assert plan.stiffness.shape == plan.damping.shape == plan.std.shape == (3001, 3)
+    assert plan.stiffness.max() <= 8.0
+    half = promp.reproduce(duration=7.5, rate=100.0)  # faster replay: same path, twice the speed
+    assert np.allclose(half.position, promp.mean_trajectory(751))
+    assert np.allclose(half.velocity, 2 * promp.mean_velocity(751, 15.0))
+
+
+def test_variance_queries_never_build_the_trajectory_covariance():
+    import tracemalloc
+    promp = ProMP.fit(make_demos(3, 13, 3000, seed=33), 20)
+    tracemalloc.start()
+    promp.std_trajectory(3000)
+    promp.cov_trajectory(3000)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 40e6  # the dense (13 * 3000)^2 covariance would be 12 GB
