@@ -19,8 +19,7 @@ if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
 
 
 def _info(_args) -> int:
-    from glove.robot.joints import ARM_JOINTS, FINGERTIPS
-    from glove.robot.profile import LEARNED_JOINTS, MK3_JOINT_LIMITS, MK3_LEFT_HAND
+    from glove.robot.profile import LEARNED_JOINTS, MK3_LEFT_HAND
     from glove.robot.touch import GLOVE_MOTORS, TouchFeedback
     from glove.robot.backend import MujocoBackend
     robot = MujocoBackend()

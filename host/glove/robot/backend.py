@@ -17,7 +17,7 @@ import numpy as np
 from glove.robot.config import SceneConfig
 from glove.robot.ik import ArmIK, IkConfig, IkResult
 from glove.robot.joints import ARM_JOINTS, FINGERTIPS, HAND_JOINTS, ROBOT_JOINTS
-from glove.robot.scene import CUP_NAMES, GRASP_SITE, TOUCH_SITES, WRIST_SITE, build_model
+from glove.robot.scene import CUP_NAMES, GRASP_SITE, WRIST_SITE, build_model
 from glove.robot.touch import TouchFeedback
 
 

@@ -24,7 +24,7 @@ import mujoco
 import numpy as np
 
 from glove.robot.config import CupGeometry, SceneConfig
-from glove.robot.joints import ARM_JOINTS, FINGERTIPS, HAND_JOINTS, ROBOT_JOINTS
+from glove.robot.joints import ARM_JOINTS, FINGERTIPS, ROBOT_JOINTS
 
 # Collision bitmasks: the robot's interacting links (forearm, wrist, hand) touch the world (cups,
 # table) but not each other; cups touch everything. Geoms collide when
