@@ -428,7 +428,9 @@ def _statistics(demos, basis: GaussianBasis, times, ridge: float) -> tuple[list[
             raise ValueError(f"demonstration {i} must be a (samples, joints) array, got shape {shape}")
         if n_joints is None:
             n_joints = shape[1]
-        if shape[1] != n_joints or n_joints == 0:
+        if shape[1] == 0:
+            raise ValueError(f"demonstration {i} has no joints (shape {shape})")
+        if shape[1] != n_joints:
             raise ValueError(f"demonstration {i} has {shape[1]} joints, demonstration 0 has {n_joints}")
         if shape[0] < 2:
             raise ValueError(f"demonstration {i} has {shape[0]} samples; at least 2 are needed")

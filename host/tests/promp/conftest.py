@@ -1,6 +1,5 @@
 """Shared synthetic demonstrations: smooth joint trajectories with per-demo variation and noise."""
 import numpy as np
-import pytest
 
 
 def make_demos(n_demos, n_joints, n_steps, seed=0, vary_lengths=False, noise=0.01):
@@ -15,8 +14,3 @@ def make_demos(n_demos, n_joints, n_steps, seed=0, vary_lengths=False, noise=0.0
         bump = 0.3 * rng.standard_normal(n_joints) * np.sin(np.pi * z) ** 2
         demos.append(amp * np.sin(2 * np.pi * freq * z) + bump + noise * rng.standard_normal((n, n_joints)))
     return demos
-
-
-@pytest.fixture
-def demos_small():
-    return make_demos(6, 3, 120, seed=1)

@@ -105,6 +105,8 @@ def test_malformed_demonstrations_are_rejected():
     demos = make_demos(3, 3, 100, seed=10)
     with pytest.raises(ValueError, match="demonstration 1 has 2 joints"):
         ProMP.fit([demos[0], demos[1][:, :2], demos[2]], 8)
+    with pytest.raises(ValueError, match="no joints"):
+        ProMP.fit([np.zeros((50, 0))], 8)
     with pytest.raises(ValueError, match="no demonstrations"):
         ProMP.fit([], 8)
     with pytest.raises(ValueError, match="shape"):
