@@ -50,6 +50,8 @@ classdef GloveClient < handle
     Count = 0;
     TimeBase = 0;        % multiple of 2^32 us added to t_us
     LastTus = -1;
+    LastSeq = [];        % seq of the last sample, [] after a (re)start
+    Lost = 0;
     Expected = {};       % FIFO of the replies in flight: letters of the commands sent, in order
     Replies = {};        % FIFO of replies to commands that someone waits for (parsed messages)
     WantInfoAfterBoot = false;
@@ -138,7 +140,9 @@ classdef GloveClient < handle
     end
 
     function S = stream(obj, seconds)
-      % Poll for `seconds` of device time; returns the samples of that span ([time_s seq r0..r4]).
+      % Poll for `seconds` of device time; returns the samples of that span ([time_s seq r0..r4]):
+      % those from the first new sample up to, not including, first + seconds. Later ones that
+      % came in the same burst stay kept for samples() and the next call.
       first = obj.Count + 1;
       obj.waitSamples(1, 2);
       t_end = obj.Buffer(first, 1) + seconds;
@@ -150,6 +154,7 @@ classdef GloveClient < handle
         obj.poll(0.05);
       end
       S = obj.Buffer(first:obj.Count, :);
+      S = S(S(:, 1) < t_end, :);
     end
 
     function S = samples(obj)
@@ -176,8 +181,9 @@ classdef GloveClient < handle
     end
 
     function n = lost(obj)
-      % Frames missing from the sequence numbers since open (device drops and link errors).
-      n = obj.Decoder.Lost;
+      % Frames missing from the sequence numbers since open (device drops and link errors); a
+      % restart of the device (its seq starts again) is no loss.
+      n = obj.Lost;
     end
 
     function setMotors(obj, pwm)
@@ -308,6 +314,16 @@ classdef GloveClient < handle
       if n == 0
         return;
       end
+      % Lost frames, counted here and not by the decoder, so that a BOOT line between two
+      % frames of the same chunk restarts the count where it stands in the stream.
+      seq = frames(:, 1);
+      if isempty(obj.LastSeq)
+        gaps = mod(diff(seq) - 1, 65536);
+      else
+        gaps = mod(diff([obj.LastSeq; seq]) - 1, 65536);
+      end
+      obj.Lost = obj.Lost + sum(gaps);
+      obj.LastSeq = seq(end);
       t = frames(:, 2);
       time = zeros(n, 1);
       for k = 1:n        % unwrap t_us (a jump back by more than half its range is a wrap)
@@ -374,7 +390,7 @@ classdef GloveClient < handle
         obj.Resets = obj.Resets + 1;     % the device restarted under us
       end
       obj.Boot = bootFields;
-      obj.Decoder.restartSequence();     % its seq and t_us start again: that is no loss
+      obj.LastSeq = [];                  % its seq and t_us start again: that is no loss
       obj.TimeBase = 0;
       obj.LastTus = -1;
       obj.LastMotors = zeros(1, 5);      % a reset switches the motors off
@@ -424,7 +440,8 @@ classdef GloveClient < handle
         error('glove:version', 'GloveClient: the glove speaks protocol %s, this client speaks %d', ...
               num2str(obj.getfield_or(obj.Info, 'proto', '?')), GloveProtocol.VERSION);
       end
-      obj.Count = 0;   % samples start once the banner is through
+      obj.Count = 0;   % samples and losses count from the banner on
+      obj.Lost = 0;
       obj.Opened = true;
     end
 

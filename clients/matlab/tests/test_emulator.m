@@ -9,7 +9,8 @@ function tests = test_emulator()
   tests(end + 1) = struct('name', 'motor PWM reaches the pins; stop clears them', 'fn', @motors);
   tests(end + 1) = struct('name', 'safety timeout without keep-alive, none with it', 'fn', @keep_alive);
   tests(end + 1) = struct('name', 'rate change shows in INFO and in the timestamps', 'fn', @rate);
-  tests(end + 1) = struct('name', 'a watchdog reset mid-stream is noticed, not counted as loss', 'fn', @reset_midstream);
+  tests(end + 1) = struct('name', 'a watchdog reset is noticed, with its cause, not counted as loss', 'fn', @reset_midstream);
+  tests(end + 1) = struct('name', 'resets while streaming are all noticed, none counted as loss', 'fn', @resets_while_streaming);
 end
 
 function g = open_glove(emu, varargin)
@@ -33,7 +34,7 @@ function stream_second()
   c = onCleanup(@() g.close());
   S = g.stream(1.0);
   n = size(S, 1);
-  assert(n >= 350 && n <= 352, '%d samples in 1 s of device time', n);
+  assert(n == 350 || n == 351, '%d samples in 1 s of device time (350.02 Hz)', n);
   assert(all(mod(diff(S(:, 2)), 65536) == 1), 'seq not consecutive');
   dt = round(diff(S(:, 1)) * 1e6);
   assert(all(dt == 2857 | dt == 2858), 'sample spacing %d..%d us', min(dt), max(dt));
@@ -60,12 +61,18 @@ function flex_readings()
   for ch = 0:4
     emu.ctl(sprintf('flex %d %d', ch, mv(ch + 1)));
   end
-  g.take();
-  g.waitSamples(60, 3);          % the link holds a few ms of samples: the last 20 are after the change
-  S = g.samples();
-  S = S(end - 19:end, :);
   want = mv / 5000 * 1024;                % ADC = Vin * 1024 / Vref (ATmega2560 datasheet)
-  got = median(S(:, 3:7), 1);
+  % The link holds some samples from before the change (its buffer); wait for the new values.
+  g.take();
+  t0 = tic;
+  got = -ones(1, 5);
+  while any(abs(got - want) > 3) && toc(t0) < 3
+    g.poll(0.05);
+    S = g.samples();
+    if size(S, 1) >= 20
+      got = median(S(end - 19:end, 3:7), 1);
+    end
+  end
   assert(all(abs(got - want) <= 3), 'readings [%s], want about [%s]', num2str(got), num2str(round(want)));
 end
 
@@ -73,6 +80,7 @@ function motors()
   emu = glove_emu();
   g = open_glove(emu);
   c = onCleanup(@() g.close());
+  g.setTimeout(5000);                      % this test does not poll, so no keep-alive runs
   g.setMotors([10 50 100 200 255]);        % returns once the device answered OK M
   assert(isequal(pwm(emu), [10 50 100 200 255]), 'pins [%s]', num2str(pwm(emu)));
   g.setMotor(2, 77);
@@ -117,23 +125,48 @@ function rate()
 end
 
 function reset_midstream()
+  % Streaming paused first, so that no frame is cut by the reset and the BOOT line arrives whole.
   emu = glove_emu();
   g = open_glove(emu);
   c = onCleanup(@() g.close());
   lines = GloveTestCounter();
   g.OnLine = @(l) lines.add(l);
   g.waitSamples(50, 3);
+  g.setStreaming(false);
   emu.ctl('reset WATCHDOG');
-  t0 = tic;
-  while g.Resets == 0
-    assert(toc(t0) < 3, 'no BOOT after the reset');
-    g.poll(0.05);
-  end
-  g.waitSamples(50, 3);
+  wait_for_resets(g, 1);
+  g.waitSamples(50, 3);                 % streaming is on again after a boot
   assert(strcmp(g.Boot.reset, 'WATCHDOG'), 'reset cause %s', g.Boot.reset);
   assert(any(strncmp(lines.Values, 'BOOT', 4)), 'OnLine did not see the BOOT line');
   assert(g.lost() == 0, 'the restart counted %d lost frames', g.lost());
-  assert(g.Info.rate == 350, 'INFO after the restart');
+  assert(g.Info.rate == 350 && g.Info.streaming == 1, 'INFO after the restart');
+end
+
+function resets_while_streaming()
+  % A reset may cut a frame, whose bytes then run into the BOOT line and make it noise (protocol
+  % section 2.2); the INFO line after it still tells the client that the device restarted.
+  emu = glove_emu();
+  g = open_glove(emu);
+  c = onCleanup(@() g.close());
+  for k = 1:3
+    g.waitSamples(30, 3);
+    emu.ctl('reset WATCHDOG');
+    wait_for_resets(g, k);
+  end
+  g.waitSamples(30, 3);
+  assert(g.lost() == 0, '%d lost frames over 3 restarts', g.lost());
+  S = g.samples();
+  assert(S(end, 1) < 1, 'device time restarts with the device');
+  g.setMotors([1 2 3 4 5]);             % commands work after the restarts
+  assert(isequal(pwm(emu), [1 2 3 4 5]), 'pins after the restarts');
+end
+
+function wait_for_resets(g, n)
+  t0 = tic;
+  while g.Resets < n
+    assert(toc(t0) < 3, 'restart %d not noticed', n);
+    g.poll(0.05);
+  end
 end
 
 function d = pwm(emu)
