@@ -107,6 +107,8 @@ class Emulator:
         self._signal_start: list[int] = [0] * CHANNELS
         self._next_tick: int | None = None
         self._interrupted = False
+        self._speed = 1.0
+        self._error: BaseException | None = None
         self.faults = Faults(self)
         self._lib.gs_set_reset_on_open(handle, int(self.config.reset_on_open),
                                        int(self.config.open_guard_ms))
@@ -225,47 +227,67 @@ class Emulator:
 
     def run(self, speed: float = 1.0) -> None:
         """Free-run in the background at `speed` x real time (math.inf: as fast as possible)."""
+        pace = 0.0 if math.isinf(speed) else float(speed)
+        if pace < 0 or math.isnan(pace):
+            raise ValueError(f"speed must be positive, got {speed}")
         if self._running.is_set():
-            self._lib.gs_pace(self.handle, 0.0 if math.isinf(speed) else float(speed))
+            self._lib.gs_pace(self.handle, pace)
             return
+        self._speed = speed
         self._lib.gs_clear_stop(self.handle)
-        self._lib.gs_pace(self.handle, 0.0 if math.isinf(speed) else float(speed))
+        self._lib.gs_pace(self.handle, pace)
         self._running.set()
-        self._error: BaseException | None = None
-        self._thread = threading.Thread(target=self._free_run, name="emulator", daemon=True)
-        self._thread.start()
+        self._error = None
+        if self._operators:
+            # operators are stepped from Python at fixed simulated instants
+            self._thread = threading.Thread(target=self._free_run, name="emulator", daemon=True)
+            self._thread.start()
+        else:
+            # a harness thread: no Python in the loop, so a busy interpreter (GIL) cannot stall
+            # the simulation and, through it, the serial stream
+            if self._lib.gs_start(self.handle) != 0:
+                self._running.clear()
+                raise EmulatorError("cannot start the simulation thread")
 
     def _free_run(self) -> None:
         # Long slices in C (the GIL is released while it runs): the Python side only wakes for
-        # operator ticks, or when set_flex()/pause() interrupt the slice with gs_stop.
+        # operator ticks, or when pause() interrupts the slice with gs_stop.
         slice_cycles = self.cycles(1.0)
         try:
             with self._lock:
                 while self._running.is_set():
                     self._lib.gs_clear_stop(self.handle)
                     self._step_until(self.cycle + slice_cycles)
-        except BaseException as e:  # reported by pause() / running
+        except BaseException as e:  # reported by pause()
             self._error = e
             self._running.clear()
 
     def pause(self) -> None:
         """Stop free-running (back to lock-step). Returns once the simulation has stopped."""
-        t = self._thread
-        if t is None:
+        if not self._running.is_set() and self._thread is None and not self._lib.gs_running(self.handle):
             return
         self._running.clear()
-        self._lib.gs_stop(self.handle)
-        t.join()
-        self._thread = None
+        t = self._thread
+        if t is not None:
+            self._lib.gs_stop(self.handle)
+            t.join()
+            self._thread = None
+            crashed = False
+        else:
+            crashed = self._lib.gs_join(self.handle) != 0
         self._lib.gs_clear_stop(self.handle)
         self._lib.gs_pace(self.handle, 0.0)
-        err = getattr(self, "_error", None)
+        err = self._error
         if err is not None:
             self._error = None
             raise EmulatorError(f"the free-running emulator stopped: {err}") from err
+        if crashed:
+            raise EmulatorError("the simulated MCU has stopped (crashed firmware); reset() it")
 
     @property
     def running(self) -> bool:
+        if self._thread is None and self._running.is_set() and not self._lib.gs_running(self.handle):
+            return False  # the harness thread ended: the core crashed (pause() says so)
         return self._running.is_set()
 
     # -- MCU -------------------------------------------------------------------------------------
@@ -314,9 +336,13 @@ class Emulator:
             self._operators[ch] = signal
             self._program(ch, [(0, (signal.mv(),), None, None)], start)
             self._next_tick = None
-            if self._running.is_set():  # the free-running slice must stop for operator ticks
-                self._interrupted = True
-                self._lib.gs_stop(self.handle)
+            if self._running.is_set():
+                if self._thread is None:     # running on the harness thread: move to Python
+                    self.pause()
+                    self.run(self._speed)
+                else:                        # cut the slice short for the operator's ticks
+                    self._interrupted = True
+                    self._lib.gs_stop(self.handle)
             return
         self._operators.pop(ch, None)
         if not isinstance(signal, Signal):

@@ -96,6 +96,10 @@ int gs_listen_tcp(gs_t *g, int port);    /* also serve the link on 127.0.0.1:por
 int gs_run(gs_t *g, uint64_t cycles);
 void gs_stop(gs_t *g);                   /* make a running gs_run return soon (any thread) */
 void gs_clear_stop(gs_t *g);             /* let gs_run run again after gs_stop */
+/* Free-run on a harness thread until gs_join (or a crash): no caller thread, no Python. */
+int gs_start(gs_t *g);
+int gs_join(gs_t *g);                    /* stop and wait; -1 if the core crashed */
+int gs_running(gs_t *g);
 void gs_pace(gs_t *g, double speed);     /* >0: keep within speed x real time from now; 0: as fast as possible */
 uint64_t gs_cycle(gs_t *g);
 uint32_t gs_frequency(gs_t *g);

@@ -89,6 +89,10 @@ struct gs {
 
 	double speed;
 	uint64_t pace_wall0, pace_cycle0;
+
+	pthread_t bg;          /* gs_start: free-running on a thread of ours (no Python, no GIL) */
+	int bg_started;
+	atomic_int bg_running;
 };
 
 /* ---------------------------------------------------------------- trace */
@@ -609,6 +613,7 @@ void gs_destroy(gs_t *g)
 {
 	if (!g)
 		return;
+	gs_join(g);
 	link_close(&g->link);
 	for (int c = 0; c < GS_CHANNELS; c++)
 		signal_clear(&g->sig[c], 0);
@@ -692,6 +697,42 @@ int gs_run(gs_t *g, uint64_t cycles)
 	}
 	return g->crashed ? -1 : 0;
 }
+
+static void *bg_main(void *arg)
+{
+	gs_t *g = arg;
+	while (!atomic_load(&g->stop) && gs_run(g, g->frequency) == 0)
+		;
+	atomic_store(&g->bg_running, 0);
+	return NULL;
+}
+
+int gs_start(gs_t *g)
+{
+	if (g->bg_started)
+		return -1;
+	atomic_store(&g->stop, 0);
+	atomic_store(&g->bg_running, 1);
+	if (pthread_create(&g->bg, NULL, bg_main, g)) {
+		atomic_store(&g->bg_running, 0);
+		return -1;
+	}
+	g->bg_started = 1;
+	return 0;
+}
+
+int gs_join(gs_t *g)
+{
+	if (!g->bg_started)
+		return 0;
+	atomic_store(&g->stop, 1);
+	pthread_join(g->bg, NULL);
+	g->bg_started = 0;
+	atomic_store(&g->stop, 0);
+	return g->crashed ? -1 : 0;
+}
+
+int gs_running(gs_t *g) { return atomic_load(&g->bg_running); }
 
 void gs_stop(gs_t *g) { atomic_store(&g->stop, 1); }
 void gs_clear_stop(gs_t *g) { atomic_store(&g->stop, 0); }
