@@ -362,6 +362,12 @@ class ProMP:
 
         gain, ok = solve(1.0)
         if within_std and not ok:
+            try:
+                solve(0.0)
+            except ValueError:
+                raise ValueError(
+                    "the model cannot pass within std of these via points (it has almost no "
+                    "variance there): fit with prior_std > 0, or pass within_std=False") from None
             lo, hi = 0.0, 1.0  # lo always satisfies the tolerance (alpha = 0 is exact)
             for _ in range(40):
                 mid = 0.5 * (lo + hi)

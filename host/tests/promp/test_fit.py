@@ -126,3 +126,22 @@ def test_malformed_demonstrations_are_rejected():
     # Short demonstrations work with a real ridge, and the result is finite.
     short = ProMP.fit([d[:5] for d in demos], 8, ridge=1e-3)
     assert np.all(np.isfinite(short.weight_mean)) and np.all(np.isfinite(short.std_trajectory(20)))
+
+
+def test_identical_demonstrations_give_finite_results_everywhere():
+    """Zero spread (two identical demos, no prior): every query stays finite, errors are clear."""
+    demo = make_demos(1, 3, 200, seed=11)[0]
+    promp = ProMP.fit([demo, demo.copy()], 8, prior_std=0.0)
+    assert np.all(promp.weight_cov == 0)
+    assert np.all(promp.std_trajectory(100) == 0)
+    gains = promp.gains(100)
+    assert np.all(np.isfinite(gains.stiffness)) and np.all(np.isfinite(gains.damping))
+    assert np.isfinite(promp.log_likelihood(demo))
+    samples = promp.sample(3, 100, rng=0)
+    assert np.allclose(samples, promp.mean_trajectory(100))
+    with pytest.raises(ValueError, match="std > 0"):
+        promp.condition(0.5, np.zeros(3))
+    with pytest.raises(ValueError, match="within_std=False"):
+        promp.condition(0.5, np.zeros(3), std=0.1)
+    loose = promp.condition(0.5, np.zeros(3), std=0.1, within_std=False)  # the plain update: no move
+    assert np.allclose(loose.mean_trajectory(50), promp.mean_trajectory(50))
