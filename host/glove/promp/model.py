@@ -205,7 +205,7 @@ class ProMP:
         values = self._grid_cache.get(key)
         if values is None:
             z = phase_grid(steps)
-            values = np.ascontiguousarray(self.basis.derivative(z) if deriv else self.basis(z))
+            values = self.basis.derivative(z) if deriv else self.basis(z)
             values.flags.writeable = False
             if len(self._grid_cache) >= 4:
                 self._grid_cache.pop(next(iter(self._grid_cache)))
