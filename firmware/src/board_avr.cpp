@@ -8,7 +8,7 @@
  *   motor 2  D5 = PE3 = OC3A
  *   USB serial  UART0 (D0/D1), 115200 baud with U2X
  * Timers: Timer0 millis() (Arduino core), Timer1 sampling (CTC, /8), Timers 3 and 4 motor PWM
- * (8-bit phase correct, /1 = 31.4 kHz), watchdog 250 ms (interrupt, then reset).
+ * (8-bit phase correct, /1 = 31.4 kHz), watchdog 2 x 128 ms (interrupt, then reset).
  *
  * Interrupt handlers here: TIMER1_COMPA (sampling instants), ADC (scan), USART0_RX, USART0_UDRE, WDT.
  * State they share with the main loop is listed with each. */
@@ -296,24 +296,28 @@ ISR(USART0_UDRE_vect) {
 
 /* ---- watchdog and sleep ----------------------------------------------------------------------- */
 void board_watchdog_start(void) {
+  /* Interrupt-and-reset mode with half the budget per stage: the first timeout (128 ms without a
+   * feed) runs WDT_vect, the second one (another 128 ms) resets: 256 ms from stall to reset. */
 #if CONFIG_WATCHDOG_MS == 250
-  wdt_enable(WDTO_250MS);
+  wdt_enable(WDTO_120MS); /* nominal 128 ms at the watchdog's 128 kHz */
 #else
-#error "map CONFIG_WATCHDOG_MS onto a WDTO_ constant here"
+#error "map CONFIG_WATCHDOG_MS / 2 onto a WDTO_ constant here"
 #endif
-  WDTCSR |= _BV(WDIE); /* interrupt first, then reset (WDIE needs no timed sequence) */
+  WDTCSR |= _BV(WDIE); /* WDIE needs no timed sequence */
 }
 
-/* The main loop missed the watchdog for 250 ms: it is stuck. Motors off now, leave the marker for
- * the next banner, and make the reset come in 16 ms rather than another 250. */
+/* The main loop missed the watchdog for 128 ms: it is stuck. Motors off now and the marker for the
+ * next banner; the hardware cleared WDIE, so the next timeout resets. The ISR waits for it: a loop
+ * that only hiccupped must not carry on with the watchdog in plain reset mode and no marker. */
 ISR(WDT_vect) {
   TCCR3A = _BV(WGM30); /* compare outputs disconnected: the pins follow PORT, which is low */
   TCCR4A = _BV(WGM40);
   PORTE &= (uint8_t) ~(_BV(PE3) | _BV(PE4) | _BV(PE5));
   PORTH &= (uint8_t) ~(_BV(PH3) | _BV(PH4));
   board_wdt_marker = BOARD_WDT_MARKER;
-  WDTCSR = _BV(WDCE) | _BV(WDE);
-  WDTCSR = _BV(WDE); /* reset mode, 16 ms */
+  for (;;) {
+    __asm__ __volatile__("");
+  }
 }
 
 void board_watchdog_feed(void) { wdt_reset(); }

@@ -42,10 +42,10 @@
 #define CONFIG_PWM_PRESCALER_1 1
 
 /* Hardware watchdog. The main loop never blocks and wakes at least every millisecond (Timer0), so a
- * loop that has not come round for 250 ms is stuck. The watchdog then interrupts first (motors off,
- * a RAM marker so the next banner can say WATCHDOG even if the bootloader cleared the reset flags)
- * and resets the MCU 16 ms later. 250 ms equals the default safety timeout: a stall keeps motors on
- * no longer than a silent host would. */
+ * loop that has not come round for this long is stuck. Half-way the watchdog interrupts (motors off
+ * at once, and a RAM marker so the next banner can say WATCHDOG even if the bootloader cleared the
+ * reset flags); at the end it resets the MCU. 250 ms (2 x 128 ms in hardware) equals the default
+ * safety timeout: a stalled loop keeps motors on for less time than a silent host would. */
 #define CONFIG_WATCHDOG_MS 250
 
 /* Test-only firmware (make firmware-stall, -DCONFIG_STALL_TEST=1): after a boot whose reset cause is

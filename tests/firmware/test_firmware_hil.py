@@ -215,18 +215,18 @@ def test_commands_on_the_wire(tmp_path: Path):
 
 
 def test_watchdog_resets_a_stalled_loop_and_the_banner_says_so(tmp_path: Path):
-    # Motors running when the loop stalls: the watchdog interrupt switches them off before the reset.
-    r = run(STALL_ELF, 2.0, [(0.3, "T 10000\nM 9 9 9 9 9\n"), (0.45, None), (0.77, None)], tmp_path)
+    # Motors running when the loop stalls (and a long safety timeout): the watchdog interrupt
+    # switches them off 128 ms into the stall, before the reset.
+    r = run(STALL_ELF, 2.0, [(0.3, "T 10000\nM 9 9 9 9 9\n"), (0.45, None), (0.64, None)], tmp_path)
     boots = [(c, t) for c, t in r.lines if t.startswith("BOOT")]
     assert len(boots) == 2, r.texts()
     assert "reset=WATCHDOG" not in boots[0][1]
     assert boots[1][1].endswith("reset=WATCHDOG")
     stall_ms = boots[1][0] / 16000
     print(f"\nstalled at 500 ms, watchdog reset banner at {stall_ms:.0f} ms")
-    # The watchdog interrupt comes 250 ms into the stall (motors off, marker set) and asks for the
-    # reset 16 ms later; simavr 1.6 ignores that change and resets after a second 250 ms period.
-    # Either way the banner follows within ~20 ms of the reset.
-    assert 500 + 250 < stall_ms < 500 + 250 + 250 + 60
+    # The watchdog interrupt comes 128 ms into the stall (motors off, marker set), the reset 128 ms
+    # later, and the banner within ~20 ms of the reset.
+    assert 500 + 256 < stall_ms < 500 + 256 + 25
     # No frames during the stall; after the reset it streams again (and does not stall twice).
     assert [p for _, p in r.pwm] == [[9, 9, 9, 9, 9], [0, 0, 0, 0, 0]]
     second = [f for f in r.frames if f.cycle > boots[1][0]]
