@@ -83,11 +83,12 @@ public final class GloveClient implements AutoCloseable {
     private volatile int[] motors = new int[Protocol.MOTORS];
     private long motorsSentNanos;
     // reader-thread state
-    private boolean bootSeen;
+    private volatile boolean opened;   // the banner is through: a BOOT from now on is a restart
     private boolean infoAfterBoot;
     private long timeBase;
     private long lastTus = -1;
     private long lostSoFar;
+    private volatile long lostAtOpen;
 
     /** Open a serial port by name ({@code /dev/ttyACM0}, {@code COM3}, a pty path) with defaults. */
     public static GloveClient open(String port) throws IOException {
@@ -148,7 +149,7 @@ public final class GloveClient implements AutoCloseable {
     /** Frames missing from the sequence numbers since open. */
     public long lost() {
         synchronized (decoder) {
-            return decoder.lost();
+            return decoder.lost() - lostAtOpen;
         }
     }
 
@@ -368,18 +369,7 @@ public final class GloveClient implements AutoCloseable {
     private void handleLine(String line) {
         Protocol.Message m = Protocol.parse(line);
         if (m.kind.equals("BOOT")) {
-            if (bootSeen) {
-                resets++;
-            }
-            bootSeen = true;
-            boot = m.fields();
-            decoder.restartSequence();   // the device's seq and t_us start again: that is no loss
-            timeBase = 0;
-            lastTus = -1;
-            motors = new int[Protocol.MOTORS];   // a reset switches the motors off
-            synchronized (expected) {
-                expected.clear();         // commands in flight died with the old firmware
-            }
+            restarted(m.fields());
             infoAfterBoot = true;
             banner.add(m);
             notifyLine(line);
@@ -389,6 +379,15 @@ public final class GloveClient implements AutoCloseable {
             infoAfterBoot = false;
             info = m;
             banner.add(m);
+            return;
+        }
+        if (m.kind.equals("INFO") && expectedIsEmpty()) {
+            // An INFO nobody asked for is the banner's, whose BOOT line was damaged (bytes of a
+            // frame cut by the reset ran into it): the device restarted all the same.
+            restarted(Collections.emptyMap());
+            info = m;
+            banner.add(m);
+            notifyLine(line);
             return;
         }
         infoAfterBoot = false;
@@ -405,6 +404,26 @@ public final class GloveClient implements AutoCloseable {
             replies.add(m);
         } else if (m.isError()) {
             notifyLine(line);         // a refused keep-alive: let the listeners see it
+        }
+    }
+
+    private boolean expectedIsEmpty() {
+        synchronized (expected) {
+            return expected.isEmpty();
+        }
+    }
+
+    private void restarted(Map<String, String> bootFields) {
+        if (opened) {
+            resets++;
+        }
+        boot = bootFields;
+        decoder.restartSequence();   // the device's seq and t_us start again: that is no loss
+        timeBase = 0;
+        lastTus = -1;
+        motors = new int[Protocol.MOTORS];   // a reset switches the motors off
+        synchronized (expected) {
+            expected.clear();                // commands in flight died with the old firmware
         }
     }
 
@@ -442,6 +461,11 @@ public final class GloveClient implements AutoCloseable {
             throw new ProtocolException("the glove on " + link.name() + " speaks protocol " + proto
                     + "; this client speaks " + Protocol.VERSION);
         }
+        synchronized (decoder) {
+            lostAtOpen = decoder.lost();   // losses count from the banner on
+            lostSoFar = lostAtOpen;
+        }
+        opened = true;
     }
 
     private void keepAliveLoop() {

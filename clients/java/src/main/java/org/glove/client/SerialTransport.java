@@ -27,6 +27,9 @@ public final class SerialTransport implements Transport {
             throw new IOException("cannot open serial port " + name + " (error " + port.getLastErrorCode()
                     + "): does it exist, and is it free and readable by this user?");
         }
+        // Bytes from before the reset (a previous session's unread stream) would run into the BOOT
+        // line and make it noise; the board is still in reset now (the bootloader waits ~1.5 s).
+        port.flushIOBuffers();
     }
 
     @Override
