@@ -22,6 +22,7 @@ import errno
 import logging
 import os
 import queue
+import select
 import threading
 import time
 from collections import deque
@@ -61,13 +62,6 @@ _EXPECT = {"M": "OK M", "S": "OK S", "X": "OK X", "I": "INFO", "Q": "STATUS", "R
 _NO_RESET_S = 0.3
 
 _DISCONNECTED = object()  # put in the reply queue to wake a waiting command
-
-
-def _banner_cut(line: str) -> str:
-    """A reset can cut the line being sent; the new banner then follows the fragment on one line
-    ("STATUS fraBOOT glove ..."). Keep the banner: it is the one line a client must not miss."""
-    i = line.find("BOOT ")
-    return line[i:] if i > 0 else line
 
 
 @dataclass
@@ -519,7 +513,6 @@ class GloveClient:
                 first_frame_at = time.monotonic()
             frames_seen += len(out)
             for line, k in zip(out.lines, out.line_at):
-                line = _banner_cut(line)
                 word = line.split()[0]
                 if word == "BOOT":
                     try:
@@ -583,16 +576,9 @@ class GloveClient:
     def _run(self) -> None:
         ser = self._ser
         coalesce = self.config.coalesce_s
-        eof = 0
         while not self._stop.is_set():
             try:
                 data = self._read_some(ser, coalesce > 0)
-                # End of file on a tty is a hang-up; one alone can be a glitch of the other end
-                # (the emulator's pty, a USB hub), several in a row mean the device is gone.
-                eof = eof + 1 if data == b"" else 0
-                if eof >= 3:
-                    eof = 0
-                    raise serial.SerialException("the device hung up")
             except Exception as e:  # unplugged: SerialException/OSError; closed under us: others
                 if self._stop.is_set():
                     break
@@ -617,7 +603,15 @@ class GloveClient:
                 data = os.read(fd, 65536)
             except BlockingIOError:
                 return None  # nothing waiting
-            return data  # b"" is end of file: the caller decides whether the device is gone
+            if data:
+                return data
+            # End of file. Only a hang-up (the device unplugged, a pty's far end closed) is the
+            # device going away; a tty can also report a zero-length read without one.
+            p = select.poll()
+            p.register(fd, select.POLLIN)
+            if any(ev & (select.POLLHUP | select.POLLERR | select.POLLNVAL) for _, ev in p.poll(0)):
+                raise serial.SerialException("the device hung up")
+            return None
 
         return ser.read(max(1, ser.in_waiting)) or None  # b"" here is a timeout, not end of file
 
@@ -668,7 +662,6 @@ class GloveClient:
     def _process(self, out: Frames) -> None:
         start = 0
         for line, k in zip(out.lines, out.line_at):
-            line = _banner_cut(line)
             word = line.split()[0]
             if word == "BOOT":
                 self._deliver(out, start, k)

@@ -60,6 +60,10 @@ _LINE_LIMIT = 512
 _SEQ_MOD = 1 << 16
 
 
+def _printable(line: bytes) -> bool:
+    return line.isascii() and line.decode("ascii").isprintable()
+
+
 def crc16(data: bytes | bytearray | memoryview, crc: int = pd.CRC_INIT) -> int:
     """CRC-16/CCITT-FALSE of `data` (poly 0x1021, init 0xFFFF, no reflection, no final XOR).
 
@@ -290,10 +294,20 @@ class FrameDecoder:
                 if bad:
                     self.stats.bad_lines += 1
                 continue  # the device sends no empty lines; a lone newline is noise
-            if bad or not (line.isascii() and line.decode("ascii").isprintable()):
+            if bad or not _printable(line):
                 self.stats.bad_lines += 1
                 self.stats.noise_bytes += len(line) + 1
-                continue
+                # A reset cuts whatever the device was sending, and the banner then follows the
+                # fragment without a line break ("<half a frame>BOOT glove ..."). The banner is
+                # the one line a client must not miss, so keep it when it arrived whole.
+                i = line.rfind(b"BOOT ")
+                if i < 0 or not _printable(line[i:]):
+                    continue
+                line = line[i:]
+            else:
+                i = line.find(b"BOOT ")
+                if i > 0:  # a printable fragment before the banner (the same reset cut)
+                    line = line[i:]
             self.stats.lines += 1
             lines.append(line.decode("ascii"))
 

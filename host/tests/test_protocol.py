@@ -288,3 +288,29 @@ def test_small_and_large_batches_count_the_same(n):
     out = dec.feed(data)
     assert out.lost == 2 * (n - 1)
     assert dec.feed(protocol.encode_frame((seqs[-1] + 1) % 65536, 0, [0] * 5)).lost == 0
+
+
+@pytest.mark.parametrize("cut", [1, 5, 12, 18])
+def test_banner_after_a_frame_cut_by_a_reset_is_kept(cut):
+    """The MCU resets mid-frame: the frame's first bytes, then the new banner on the same line."""
+    f = protocol.encode_frame(1234, 99, [1, 2, 3, 4, 5])
+    boot = b"BOOT glove fw=1.0.0 proto=1 reset=WATCHDOG\n"
+    dec = FrameDecoder()
+    out = dec.feed(protocol.encode_frame(1233, 0, [0] * 5) + f[:cut] + boot + protocol.encode_frame(0, 0, [7] * 5))
+    assert out.lines == [boot.decode().strip()]
+    assert out.seq.tolist() == [1233, 0] and out.lost == 0
+
+
+def test_a_damaged_banner_is_not_salvaged():
+    out = FrameDecoder().feed(b"\x85\x01BOOT glove fw=1\x00 proto=1\n")
+    assert out.lines == []
+
+
+def test_banner_after_a_printable_fragment_restarts_seq():
+    """Cut after one byte of seq that happens to be printable ('h'): still a restart, no loss."""
+    f = protocol.encode_frame(0x0068, 0, [0] * 5)
+    dec = FrameDecoder()
+    out = dec.feed(protocol.encode_frame(0x67, 0, [0] * 5) + f[:2] + b"BOOT glove fw=1.0.0 proto=1 reset=WATCHDOG\n"
+                   + protocol.encode_frame(0, 0, [0] * 5))
+    assert out.lines == ["BOOT glove fw=1.0.0 proto=1 reset=WATCHDOG"]
+    assert out.lost == 0
