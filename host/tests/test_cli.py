@@ -1,0 +1,134 @@
+"""The `glove` command: each subcommand against the fake glove, exit codes, messages."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from glove.cli import main
+from glove.recording import Recorder, Recording
+from glove.samples import Samples
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_help_everywhere(capsys):
+    for argv in ([], ["info"], ["stream"], ["calibrate"], ["record"], ["motors"], ["emulate"],
+                 ["recover"], ["export"]):
+        with pytest.raises(SystemExit) as e:
+            main(argv + ["--help"])
+        assert e.value.code == 0
+        assert "usage: glove" in capsys.readouterr().out
+
+
+def test_python_dash_m_glove():
+    r = subprocess.run([sys.executable, "-m", "glove", "--help"], capture_output=True, text=True, cwd="/")
+    assert r.returncode == 0 and "calibrate" in r.stdout
+
+
+def test_usage_errors_exit_2(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["frobnicate"])
+    assert e.value.code == 2
+    assert main(["motors", "1", "2", "3", "--port", "/dev/null"]) == 2
+    assert "give 5 PWM values" in capsys.readouterr().err
+    assert main(["motors", "1", "2", "3", "4", "300", "--port", "/dev/null"]) == 2
+    assert "motor 4 PWM must be an integer in 0..255" in capsys.readouterr().err
+
+
+def test_missing_port_exits_1_with_a_message(capsys):
+    assert main(["info", "--port", "/dev/ttyNOPE"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("glove: error: no serial port /dev/ttyNOPE")
+
+
+def test_info(fake_glove, capsys):
+    g = fake_glove()
+    assert main(["info", "--port", g.path]) == 0
+    out = capsys.readouterr().out
+    assert "firmware   1.0.0 (protocol 1)" in out and "350 Hz" in out and "counters   frames=" in out
+    assert main(["info", "--json", "-p", g.path]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["info"]["rate_hz"] == 350 and d["status"]["frames"] > 0
+
+
+def test_stream_values(fake_glove, capsys):
+    g = fake_glove()
+    assert main(["stream", "--values", "--seconds", "0.4", "--port", g.path]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "seq t_us r0 r1 r2 r3 r4"
+    rows = np.array([[int(v) for v in ln.split()] for ln in lines[1:]])
+    assert len(rows) > 50
+    assert np.all(np.diff(rows[:, 0]) == 1)
+    assert np.array_equal(rows[:, 2:], g.readings_for(rows[:, 0]))
+
+
+def test_stream_bars(fake_glove, capsys):
+    g = fake_glove()
+    assert main(["stream", "--bars", "--seconds", "0.3", "--port", g.path]) == 0
+    out = capsys.readouterr().out
+    assert "samples/s" in out and "  thumb" in out and "█" in out
+
+
+def test_calibrate_then_record_then_export(fake_glove, capsys, tmp_path):
+    g = fake_glove()
+    cal = tmp_path / "cal.json"
+    assert main(["calibrate", "-y", "-o", str(cal), "--seconds", "0.4", "--open-seconds", "0.1", "-p", g.path]) == 0
+    assert f"saved {cal}" in capsys.readouterr().out
+    assert json.loads(cal.read_text())["format"] == "glove-calibration"
+    out = tmp_path / "demo"
+    assert main(["record", "-o", str(out), "-t", "0.5", "-c", str(cal), "-m", "task=cups", "--mat", "-p", g.path]) == 0
+    text = capsys.readouterr().out
+    assert "175 samples" in text and "0 frames lost" in text and "demo.mat" in text
+    rec = Recording.load(out)
+    assert rec.meta["user"] == {"task": "cups"} and rec.flexion is not None
+    assert main(["export", str(out) + ".npz", "-o", str(tmp_path / "x.mat")]) == 0
+    assert (tmp_path / "x.mat").exists()
+
+
+def test_record_refuses_an_existing_name(fake_glove, capsys, tmp_path):
+    g = fake_glove()
+    assert main(["record", "-o", str(tmp_path / "d"), "-t", "0.1", "-p", g.path]) == 0
+    capsys.readouterr()
+    assert main(["record", "-o", str(tmp_path / "d"), "-t", "0.1", "-p", g.path]) == 1
+    assert "exists already" in capsys.readouterr().err
+
+
+def test_motors(fake_glove, capsys):
+    g = fake_glove()
+    assert main(["motors", "10", "0", "0", "0", "99", "--hold", "0.2", "-p", g.path]) == 0
+    seen = []
+    while not g.commands.empty():
+        seen.append(g.commands.get())
+    assert "M 10 0 0 0 99" in seen and seen[-1] == "X"
+    assert seen.count("M 10 0 0 0 99") >= 2  # resent within the safety timeout while held
+    assert main(["motors", "--motor", "2", "50", "--hold", "0.05", "-p", g.path]) == 0
+    assert main(["motors", "--stop", "-p", g.path]) == 0
+    assert "motors off" in capsys.readouterr().out
+
+
+def test_recover_and_corrupt_files(capsys, tmp_path):
+    rec = Recorder(tmp_path / "crashed", chunk_samples=10)
+    seq = np.arange(30, dtype=np.uint16)
+    rec.add(Samples(seq, seq.astype(np.int64) * 2857, np.zeros((30, 5), np.uint16), np.zeros(30, np.int32)))
+    del rec  # never closed, as after a crash
+    assert main(["export", str(tmp_path / "crashed")]) == 1
+    assert "glove recover" in capsys.readouterr().err
+    assert main(["recover", str(tmp_path / "crashed")]) == 0
+    assert "recovered" in capsys.readouterr().out and len(Recording.load(tmp_path / "crashed").samples) == 30
+    npz = tmp_path / "crashed.npz"
+    npz.write_bytes(npz.read_bytes()[:200])
+    assert main(["export", str(tmp_path / "crashed")]) == 1
+    assert "crashed.npz is truncated or damaged" in capsys.readouterr().err
+
+
+def test_emulate_prints_its_port(capsys):
+    pytest.importorskip("emulator")
+    if not (ROOT / "build" / "firmware" / "firmware.elf").exists():
+        pytest.skip("firmware not built")
+    assert main(["emulate", "--seconds", "0.3", "--elf", str(ROOT / "build/firmware/firmware.elf")]) == 0
+    assert "emulated glove on /dev/pts/" in capsys.readouterr().out
