@@ -17,6 +17,7 @@ its emulator tests skip and say why. In serve mode the first stdout line is
 
 Control requests (answers in quotes):
     flex CH MV        set flex channel CH (0..4) to MV millivolts now        -> "ok <sim time s>"
+    sine CH OFFSET AMP HZ   a sine of AMP mV around OFFSET mV at HZ on CH   -> "ok <sim time s>"
     pwm               the five motor duties on the pins now                  -> "pwm d0 d1 d2 d3 d4"
     time              simulated time                                         -> "time <s>"
     reset CAUSE       reset the MCU (EXTERNAL, WATCHDOG, ...)                -> "ok <sim time s>"
@@ -56,6 +57,11 @@ def answer(emu, request: str) -> str:
     try:
         if words[:1] == ["flex"] and len(words) == 3:
             emu.set_flex(int(words[1]), float(words[2]))
+            return f"ok {emu.time_s:.6f}"
+        if words[:1] == ["sine"] and len(words) == 5:
+            from emulator import signals
+            offset, amplitude, hz = (float(w) for w in words[2:])
+            emu.set_flex(int(words[1]), signals.Sine(amplitude, hz, offset))
             return f"ok {emu.time_s:.6f}"
         if words == ["pwm"]:
             return "pwm " + " ".join(str(int(d)) for d in emu.pwm())

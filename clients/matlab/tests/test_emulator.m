@@ -11,6 +11,7 @@ function tests = test_emulator()
   tests(end + 1) = struct('name', 'rate change shows in INFO and in the timestamps', 'fn', @rate);
   tests(end + 1) = struct('name', 'a watchdog reset is noticed, with its cause, not counted as loss', 'fn', @reset_midstream);
   tests(end + 1) = struct('name', 'resets while streaming are all noticed, none counted as loss', 'fn', @resets_while_streaming);
+  tests(end + 1) = struct('name', 'the stream/calibrate/plot example runs end to end', 'fn', @example_script);
 end
 
 function g = open_glove(emu, varargin)
@@ -159,6 +160,38 @@ function resets_while_streaming()
   assert(S(end, 1) < 1, 'device time restarts with the device');
   g.setMotors([1 2 3 4 5]);             % commands work after the restarts
   assert(isequal(pwm(emu), [1 2 3 4 5]), 'pins after the restarts');
+end
+
+function example_script()
+  % examples/stream_calibrate_plot.m with short phases; on_phase moves the emulated fingers:
+  % open hand 3300 mV, fist 1800 mV, then halfway while it streams (the little finger waves).
+  emu = glove_emu();
+  port = emu.port; %#ok<NASGU> (read by the script)
+  hold_seconds = 0.3; %#ok<NASGU>
+  stream_seconds = 0.6; %#ok<NASGU>
+  on_phase = @(phase) set_hand(emu, phase); %#ok<NASGU>
+  here = fileparts(mfilename('fullpath'));
+  evalc('run(fullfile(here, ''..'', ''examples'', ''stream_calibrate_plot.m''))');
+  want_open = 3300 / 5000 * 1024;
+  want_fist = 1800 / 5000 * 1024;
+  assert(all(abs(cal.Open - want_open) <= 3) && all(abs(cal.Fist - want_fist) <= 3), ...
+         'calibration open [%s] fist [%s]', num2str(cal.Open), num2str(cal.Fist));
+  last = flexion(end - 19:end, :);
+  assert(all(abs(median(last(:, 1:4), 1) - 0.5) < 0.02), 'halfway flexion [%s]', num2str(median(last, 1)));
+  assert(max(flexion(:, 5)) - min(flexion(:, 5)) > 0.6, 'the waving little finger does not show');
+  assert(g.lost() == 0, 'lost frames');
+end
+
+function set_hand(emu, phase)
+  mv = struct('open', 3300, 'fist', 1800, 'stream', 2550);
+  for ch = 0:3
+    emu.ctl(sprintf('flex %d %d', ch, mv.(phase)));
+  end
+  if strcmp(phase, 'stream')
+    emu.ctl('sine 4 2550 700 4');
+  else
+    emu.ctl(sprintf('flex 4 %d', mv.(phase)));
+  end
 end
 
 function wait_for_resets(g, n)
