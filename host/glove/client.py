@@ -547,7 +547,7 @@ class GloveClient:
             shown = "; ".join(repr(s) for s in other[:3])
             raise NotAGloveError(
                 f"{port} is not the glove: it sent {shown} but no `BOOT glove` banner. "
-                "Is the glove firmware flashed (docs/hardware.md, "Flashing")?")
+                "Is the glove firmware flashed (docs/hardware.md, section Flashing)?")
         if nbytes:
             raise NotAGloveError(
                 f"{port} sent {nbytes} bytes that are neither glove frames nor text: a different "
