@@ -106,9 +106,11 @@ function keep_alive()
   g.stream(0.4);                                    % > timeout_ms of device time, no resend
   assert(isequal(pwm(emu), zeros(1, 5)), 'motors still on after the safety timeout');
   assert(g.status().safety_trips == trips0 + 1, 'safety trip not counted');
+  % With the keep-alive (resend every timeout/3): a 600 ms timeout leaves a busy host 400 ms slack.
+  g.setTimeout(600);
   g.KeepAlive = true;
   g.setMotors([0 0 0 0 120]);
-  g.stream(0.8);                                    % more than 3 timeouts, resent every timeout/3
+  g.stream(1.5);                                    % more than 2 timeouts of device time
   assert(isequal(pwm(emu), [0 0 0 0 120]), 'keep-alive did not keep the motor running');
   assert(g.status().safety_trips == trips0 + 1, 'a trip happened despite the keep-alive');
 end

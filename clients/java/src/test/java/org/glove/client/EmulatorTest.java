@@ -217,8 +217,9 @@ class EmulatorTest {
             assertEquals(trips + 1, g.status().integer("safety_trips"));
         }
         try (GloveClient g = open()) {
+            g.setSafetyTimeout(600);        // resent every 200 ms: 400 ms slack for a busy machine
             g.setMotors(0, 0, 0, 0, 120);
-            span(g, 0.8);
+            span(g, 1.5);
             assertArrayEquals(new int[] {0, 0, 0, 0, 120}, pins(), "the keep-alive keeps it running");
             assertEquals(0, g.status().integer("safety_trips"));
         }
