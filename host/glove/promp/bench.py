@@ -216,21 +216,25 @@ def print_rows(rows: list[Row], header: bool) -> None:
 
 
 def em_reference_check(args: argparse.Namespace) -> None:
-    """EM at a size movement_primitives can run: its E-step builds a dense (D n)^2 matrix per demo."""
-    n, n_demos, k, iters = args.em_ref_samples, 2, args.basis[0], args.em_ref_iter
-    demos = make_demos(n_demos, args.joints, n, seed=3)
-    ours = best_time(lambda: ProMP.fit(demos, k, method="em", max_iter=iters, tol=0.0), args.repeats, args.clock_fn)
-    line = (f"EM at {args.joints} joints x {n} samples x {n_demos} demos, K={k}, {iters} iterations: "
-            f"ours {fmt_ms(ours)}")
-    if not args.no_reference:
-        ref = Reference(args.joints, k, n)
-        if ref.em_bytes(n_demos) > args.max_reference_gb * 1e9:
-            line += f", movement_primitives skipped: would need {ref.em_bytes(n_demos) / 1e9:.1f} GB"
-        else:
-            print(f"movement_primitives EM at {n} samples ...", file=sys.stderr, flush=True)
-            secs, mem = timed_peak(lambda: ref.em(demos, iters), args.clock_fn)
-            line += f", movement_primitives {fmt_ms(secs)} (peak {fmt_mb(mem)}), ratio {ratio(secs, ours)}"
-    print(line)
+    """EM at sizes movement_primitives can run: its E-step builds a dense (D n)^2 matrix per demo."""
+    for n in args.em_ref_samples:
+        n_demos, k, iters = 2, args.basis[0], args.em_ref_iter
+        demos = make_demos(n_demos, args.joints, n, seed=3)
+        ours = best_time(lambda: ProMP.fit(demos, k, method="em", max_iter=iters, tol=0.0), args.repeats,
+                         args.clock_fn)
+        line = (f"EM at {args.joints} joints x {n} samples x {n_demos} demos, K={k}, {iters} iterations: "
+                f"ours {fmt_ms(ours)}")
+        if not args.no_reference:
+            ref = Reference(args.joints, k, n)
+            if ref.em_bytes(n_demos) > args.max_reference_gb * 1e9:
+                line += f", movement_primitives skipped: would need {ref.em_bytes(n_demos) / 1e9:.1f} GB"
+            else:
+                if not args.quiet:
+                    print(f"movement_primitives EM at {n} samples ...", file=sys.stderr, flush=True)
+                secs, mem = timed_peak(lambda: ref.em(demos, iters), args.clock_fn)
+                line += f", movement_primitives {fmt_ms(secs)} (peak {fmt_mb(mem)}), ratio {ratio(secs, ours)}"
+                gc.collect()
+        print(line)
 
 
 def varied_lengths_check(args: argparse.Namespace) -> None:
@@ -287,8 +291,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--basis", type=int, nargs="+", default=[20, 30], help="basis functions per joint")
     parser.add_argument("--repeats", type=int, default=7, help="timed runs of ours (best is kept)")
     parser.add_argument("--em-iter", type=int, default=10, help="EM iterations (both libraries)")
-    parser.add_argument("--em-ref-samples", type=int, default=300,
-                        help="samples per demo for the EM comparison movement_primitives can run")
+    parser.add_argument("--em-ref-samples", type=int, nargs="+", default=[300, 1000],
+                        help="samples per demo for the EM comparisons movement_primitives can run")
     parser.add_argument("--em-ref-iter", type=int, default=3, help="EM iterations for that comparison")
     parser.add_argument("--clock", choices=["cpu", "wall"], default="cpu",
                         help="cpu: CPU time of this process (default; other jobs on a shared machine "
@@ -313,7 +317,7 @@ def main(argv: list[str] | None = None) -> int:
         return subprocess.call([sys.executable, "-m", "glove.promp.bench", *argv], env=env)
     if args.quick:
         args.samples, args.demos, args.basis, args.repeats = 300, [2, 10], [20], 3
-        args.em_iter, args.em_ref_samples, args.em_ref_iter = 3, 100, 2
+        args.em_iter, args.em_ref_samples, args.em_ref_iter = 3, [100], 2
     args.clock_fn = time.process_time if args.clock == "cpu" else time.perf_counter
     print(f"ProMP bench: {args.joints} joints x {args.samples} samples per demonstration, "
           f"same length; {'CPU' if args.clock == 'cpu' else 'wall-clock'} times, ours best of "
