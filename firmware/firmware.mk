@@ -4,6 +4,7 @@
 #                         print flash and RAM use, fail if over budget
 #   make firmware-stall   build/firmware-stall/firmware.elf: test-only watchdog-stall variant
 #   make native-test      build and run the native GoogleTest suites (CMake + ctest)
+#   make pio-native-test  the same suites with real PlatformIO (`pio test -e native`), offline
 #
 # Sources and flags come from platformio.ini (firmware/platformio_env.py reads it), so this offline
 # build compiles what `pio run -e megaatmega2560` would. The flags below FW_PIO_* are the ones
@@ -83,7 +84,7 @@ $$($(1)_OUT)/firmware.hex: $$($(1)_OUT)/firmware.elf
 -include $$($(1)_OBJ:.o=.d) $$($(1)_CORE_OBJ:.o=.d)
 endef
 
-.PHONY: firmware firmware-stall firmware-hil native-test FORCE_FW_FLAGS
+.PHONY: firmware firmware-stall firmware-hil native-test pio-native-test FORCE_FW_FLAGS
 FORCE_FW_FLAGS:
 
 $(eval $(call fw_variant,firmware,megaatmega2560))
@@ -105,6 +106,18 @@ firmware: $(firmware_OUT)/firmware.elf $(firmware_OUT)/firmware.hex
 
 firmware-stall: $(firmware-stall_OUT)/firmware.elf $(firmware-stall_OUT)/firmware.hex
 	$(call fw_report,$<,build/firmware-stall/firmware.elf (test-only stall variant))
+
+# The same suites under real PlatformIO, offline: `pio test -e native` with a generated project that
+# keeps [env:native]'s sources, filter and flags but swaps the two registry downloads (the native
+# platform, GoogleTest) for a host platform and Debian's GoogleTest (firmware/test/test_custom_runner.py).
+# Needs PlatformIO (pip install platformio); SCons comes from PyPI.
+PIO ?= $(VENV)/bin/pio
+FW_PIO := $(BUILD)/pio
+pio-native-test:
+	@command -v $(PIO) >/dev/null || { echo "pio-native-test: PlatformIO not found at $(PIO) (pip install platformio, or make PIO=/path/to/pio)"; exit 1; }
+	@python3 $(FW_DIR)/platformio_env.py offline-ini native $(FW_PIO) >/dev/null
+	@test -d $(FW_PIO)/core/packages/tool-scons/SCons || $$(dirname $(PIO))/python -m pip install -q --target $(FW_PIO)/core/packages/tool-scons scons
+	@cd $(FW_PIO) && PLATFORMIO_CORE_DIR=$(FW_PIO)/core $(PIO) test -d . -e native | grep -vE '\[PASSED\]$$|^(Building|Testing)\.\.\.$$|^-+$$'; exit $${PIPESTATUS[0]}
 
 # The hardware-in-the-loop probe that tests/firmware/test_firmware_hil.py runs the ELFs in (simavr).
 FW_HIL := $(BUILD)/firmware-hil/firmware_hil

@@ -161,3 +161,23 @@ build_flags = ${env.build_flags} -DY=2
             cfg.flags("three")
     finally:
         platformio_env.ROOT = saved
+
+
+def test_offline_pio_project_keeps_the_native_env(tmp_path: Path):
+    """`make pio-native-test` runs real PlatformIO on a generated project: it must carry [env:native]
+    over unchanged except for the two registry downloads it replaces."""
+    subprocess.run([sys.executable, str(ROOT / "firmware" / "platformio_env.py"), "offline-ini", "native", str(tmp_path)],
+                   check=True, capture_output=True, text=True)
+    gen = configparser.ConfigParser(interpolation=None)
+    gen.read(tmp_path / "platformio.ini")
+    cp = ini()
+    assert Path(gen.get("platformio", "src_dir")) == SRC
+    assert Path(gen.get("platformio", "test_dir")) == TEST
+    env = gen["env:native"]
+    assert env["build_flags"].split() == env_flags(cp, "native")
+    assert env["build_src_filter"] == cp.get("env:native", "build_src_filter")
+    assert env["test_build_src"] == cp.get("env:native", "test_build_src")
+    assert env["platform"] == f"symlink://{tmp_path / 'platform-native'}"
+    assert env["test_framework"] == "custom" and (TEST / "test_custom_runner.py").is_file()
+    assert (tmp_path / "platform-native" / "builder" / "main.py").is_file()
+    assert (tmp_path / "core" / "packages" / "tool-scons" / "scons.py").is_file()
