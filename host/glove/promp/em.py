@@ -146,8 +146,13 @@ def fit(groups: list[DemoGroup], mean: np.ndarray, cov: np.ndarray, noise: float
     result = EMResult(mean, cov, noise)
     previous = -np.inf
     for _ in range(max_iter + 1):
-        precision, logdet_cov = spd_inverse(cov)
-        terms = [_iteration_terms(g, mean, precision, logdet_cov, noise, n_joints) for g in groups]
+        try:
+            precision, logdet_cov = spd_inverse(cov)
+            terms = [_iteration_terms(g, mean, precision, logdet_cov, noise, n_joints) for g in groups]
+        except np.linalg.LinAlgError:
+            # Rounding made an update lose positive definiteness (only conceivable for maximum
+            # likelihood on nearly noise-free data): keep the last model, which was valid.
+            break
         objective = float(sum(t[3].sum() for t in terms))
         if prior_strength:
             objective -= 0.5 * prior_strength * (logdet_cov + prior_var * float(np.trace(precision)))

@@ -187,7 +187,7 @@ class ProMP:
                             max_iter=max_iter, tol=tol)
             mean, cov, noise = result.mean, result.cov, result.noise_var
             report = FitReport("em", n_demos, float(ridge), float(prior_std), float(prior_strength),
-                               len(result.objective) - 1, tuple(result.objective))
+                               max(len(result.objective) - 1, 0), tuple(result.objective))
         return cls(basis, mean, cov, noise, joint_names=joint_names, fit_report=report)
 
     # ------------------------------------------------------------------ trajectories
