@@ -170,8 +170,8 @@ def test_scan_start_jitter_within_10_us(stream10: Run):
 
 def test_each_scan_converts_every_channel_twice_in_order(stream10: Run):
     channels = [ch for _, ch in stream10.adc]
-    assert len(channels) % 10 == 0 or len(channels) % 10 < 10
-    whole = len(channels) // 10 * 10
+    whole = len(channels) // 10 * 10  # the run may end inside a scan
+    assert whole >= 10 * 3499
     assert channels[:whole] == [0, 0, 1, 1, 2, 2, 3, 3, 4, 4] * (whole // 10)
     # A scan ends well before the next instant (1.14 ms of 2.857 ms).
     starts = stream10.scan_starts()
