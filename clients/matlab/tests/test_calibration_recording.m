@@ -71,7 +71,7 @@ function recording_octave()
   c = onCleanup(@() delete(file));
   t = (0:99)' / 350;
   flex = repmat(512, 100, 5);
-  save('-v7', file, 't', 'flex');
+  save(file, 't', 'flex', '-v7');
   rec = glove_load_recording(file);
   assert(isequal(rec.time_s, t) && isequal(rec.readings, flex), 'alias names t, flex');
   assert(abs(rec.rate_hz - 350) < 1e-9, 'rate from the timestamps');
@@ -83,13 +83,13 @@ function recording_errors()
   c = onCleanup(@() delete(file));
   t = (0:9)' / 350;
   other = 1;
-  save('-v7', file, 't', 'other');
+  save(file, 't', 'other', '-v7');
   expect_error(file, 'has no variable readings / flex / raw; it holds: other, t');
   flex = repmat(2000, 10, 5);
-  save('-v7', file, 't', 'flex');
+  save(file, 't', 'flex', '-v7');
   expect_error(file, 'readings outside 0..1023');
   flex = zeros(10, 4);
-  save('-v7', file, 't', 'flex');
+  save(file, 't', 'flex', '-v7');
   expect_error(file, 'readings is 10 x 4, expected 10 x 5');
   fid = fopen(file, 'w');
   fwrite(fid, uint8(mod(1:300, 251)));
