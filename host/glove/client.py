@@ -578,7 +578,7 @@ class GloveClient:
         coalesce = self.config.coalesce_s
         while not self._stop.is_set():
             try:
-                data = self._read_some(ser, coalesce > 0)
+                data, waited = self._read_some(ser, coalesce)
             except Exception as e:  # unplugged: SerialException/OSError; closed under us: others
                 if self._stop.is_set():
                     break
@@ -588,32 +588,40 @@ class GloveClient:
                 continue
             if data:
                 self._process(self._decoder.feed(data))
-            if coalesce > 0:
+            if not waited:
                 time.sleep(coalesce)  # cheaper than an Event wait; close() waits it out
 
     @staticmethod
-    def _read_some(ser: serial.SerialBase, poll: bool) -> bytes | None:
-        """What has arrived. On a POSIX port, one non-blocking read() of the descriptor: at 350 Hz
-        this loop runs ~250 times a second, and pyserial's read() adds a select() and a timeout
-        object to each, which is most of the reader's CPU. Elsewhere (socket://, Windows), pyserial.
+    def _read_some(ser: serial.SerialBase, coalesce: float) -> tuple[bytes | None, bool]:
+        """What has arrived, and whether the read itself already waited.
+
+        On a POSIX port: one non-blocking read() of the descriptor, then the caller sleeps
+        `coalesce`. At 350 Hz this loop runs ~120 times a second, and pyserial's read() would add
+        a select() and a timeout object to each, most of the reader's CPU. Other transports
+        (socket://, Windows): pyserial's read, blocking up to `coalesce` for a batch (or, with
+        coalesce 0, until the first byte).
         """
         fd = getattr(ser, "fd", None)
-        if poll and isinstance(fd, int) and fd >= 0:
+        if coalesce > 0 and isinstance(fd, int) and fd >= 0:
             try:
                 data = os.read(fd, 65536)
             except BlockingIOError:
-                return None  # nothing waiting
+                return None, False  # nothing waiting
             if data:
-                return data
+                return data, False
             # End of file. Only a hang-up (the device unplugged, a pty's far end closed) is the
             # device going away; a tty can also report a zero-length read without one.
             p = select.poll()
             p.register(fd, select.POLLIN)
             if any(ev & (select.POLLHUP | select.POLLERR | select.POLLNVAL) for _, ev in p.poll(0)):
                 raise serial.SerialException("the device hung up")
-            return None
-
-        return ser.read(max(1, ser.in_waiting)) or None  # b"" here is a timeout, not end of file
+            return None, False
+        if coalesce > 0:
+            if ser.timeout != coalesce:
+                ser.timeout = coalesce
+            return ser.read(65536) or None, True  # whatever came within `coalesce`
+        # b"" here is a timeout, not end of file
+        return ser.read(max(1, ser.in_waiting)) or None, True
 
     def _lost(self, exc: Exception) -> serial.SerialBase | None:
         self._connected.clear()

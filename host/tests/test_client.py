@@ -5,6 +5,7 @@ can check that no sample was lost or corrupted on the way.
 """
 from __future__ import annotations
 
+import dataclasses
 import errno
 import queue
 import threading
@@ -21,9 +22,10 @@ from glove.client import ClientConfig, GloveClient
 FAST = ClientConfig(boot_timeout_s=0.5, reply_timeout_s=2.0, reconnect_interval_s=0.05)
 
 
-def test_streams_every_frame_in_order(fake_glove):
+@pytest.mark.parametrize("coalesce_s", [0.0, 0.008])
+def test_streams_every_frame_in_order(fake_glove, coalesce_s):
     g = fake_glove()
-    with GloveClient(g.path, FAST) as c:
+    with GloveClient(g.path, dataclasses.replace(FAST, coalesce_s=coalesce_s)) as c:
         assert c.info.protocol == 1 and c.info.rate_hz == 350
         block = c.read(700, timeout=10)
         assert len(block) == 700
@@ -164,6 +166,24 @@ def test_unplug_and_replug(fake_glove):
         c.set_motors([3, 3, 3, 3, 3])
         assert g.motors == [3] * 5
         assert c.stats.reconnects == 1
+
+
+def test_keep_alive_rides_out_an_unplug(fake_glove):
+    g = fake_glove()
+    events: queue.Queue = queue.Queue()
+    with GloveClient(g.path, FAST, on_event=lambda k, m: events.put(k)) as c:
+        with c.keep_alive() as fb:
+            fb.set([4, 0, 0, 0, 4])
+            while g.commands.get(timeout=5) != "M 4 0 0 0 4":
+                pass
+            g.unplug()
+            assert events.get(timeout=5) == "disconnected"
+            fb.set([5, 5, 5, 5, 5])  # the robot touched something meanwhile
+            g.plug()
+            assert events.get(timeout=10) == "reconnected"
+            while g.commands.get(timeout=5) != "M 5 5 5 5 5":  # resent to the new connection
+                pass
+            assert g.motors == [5] * 5
 
 
 def Samples_concat(a, b):

@@ -190,3 +190,22 @@ def test_record_then_corrupt(emu, tmp_path):
     npz.write_bytes(npz.read_bytes()[:-100])
     with pytest.raises(RecordingError, match="demo.npz is truncated or damaged"):
         Recording.load(base)
+
+
+def test_socket_url():
+    """A pyserial URL works like a device name (the emulator's TCP side of the same link)."""
+    from emulator import EmulatorConfig
+
+    emu = Emulator(ELF, EmulatorConfig(tcp_port=0))
+    try:
+        for ch, mv in enumerate(MV):
+            emu.set_flex(ch, signals.Constant(mv))
+        emu.run(speed=1.0)
+        assert emu.url.startswith("socket://")
+        with GloveClient(emu.url, CFG) as c:
+            assert c.info.protocol == 1
+            assert_clean(c.read(100, timeout=5))
+            c.set_motors([3, 1, 4, 1, 5])
+            assert emu.pwm().tolist() == [3, 1, 4, 1, 5]
+    finally:
+        emu.close()
