@@ -61,6 +61,8 @@ _SIGNATURES = {
     "gs_start": (ctypes.c_int, [_P]),
     "gs_join": (ctypes.c_int, [_P]),
     "gs_running": (ctypes.c_int, [_P]),
+    "gs_host_bytes": (ctypes.c_uint64, [_P]),
+    "gs_wait_host_bytes": (ctypes.c_int, [_P, ctypes.c_uint64, ctypes.c_uint32]),
     "gs_pace": (None, [_P, ctypes.c_double]),
     "gs_cycle": (ctypes.c_uint64, [_P]),
     "gs_frequency": (ctypes.c_uint32, [_P]),

@@ -53,6 +53,9 @@ class EmulatorConfig:
     block_timeout_s: float = 5.0     # ...but drop once a host has not read for this long
     tcp_port: int | None = None      # also serve socket://127.0.0.1:<port> (0: any free port)
     control_period_ms: float = 5.0   # how often closed-loop operators are stepped
+    # Timers 2-5 only drive motors or are unused: their duty is read from the registers. True
+    # makes simavr simulate every compare match (the pins then toggle; about 2x slower).
+    simulate_idle_timers: bool = False
     initial_mv: float = field(default_factory=lambda: float(Operator().mv()))  # an open hand
 
 
@@ -112,6 +115,7 @@ class Emulator:
         self.faults = Faults(self)
         self._lib.gs_set_reset_on_open(handle, int(self.config.reset_on_open),
                                        int(self.config.open_guard_ms))
+        self._lib.gs_simulate_motor_timers(handle, int(self.config.simulate_idle_timers))
         self._lib.gs_link_config(handle, int(self.config.block_when_full),
                                  int(self.config.link_buffer),
                                  int(self.config.block_timeout_s * 1000))
@@ -314,6 +318,21 @@ class Emulator:
         if self._lib.gs_read_ram(self.handle, int(address), buf, int(length)) != 0:
             raise EmulatorError(f"address range {address:#x}+{length} is outside the data space")
         return bytes(buf[:length])
+
+    @property
+    def host_bytes(self) -> int:
+        """Bytes the host has written to the port since start (taken in by the emulated bridge)."""
+        return int(self._lib.gs_host_bytes(self.handle))
+
+    def wait_host_bytes(self, total: int, timeout_s: float = 2.0) -> None:
+        """Block until the host has written `total` bytes in all (see host_bytes).
+
+        In lock-step a host's write reaches the emulator through the kernel and the link thread,
+        a moment later in wall time; a test that writes a command and then advances waits for it
+        here first, so the command is in the simulation at a known simulated instant."""
+        if self._lib.gs_wait_host_bytes(self.handle, int(total), int(timeout_s * 1000)) != 0:
+            raise EmulatorError(f"the host wrote {self.host_bytes} bytes, not {total}, "
+                                f"within {timeout_s:g} s")
 
     @property
     def byte_time_s(self) -> float:

@@ -100,6 +100,10 @@ void gs_clear_stop(gs_t *g);             /* let gs_run run again after gs_stop *
 int gs_start(gs_t *g);
 int gs_join(gs_t *g);                    /* stop and wait; -1 if the core crashed */
 int gs_running(gs_t *g);
+/* Bytes the host has written to the port so far (taken in by the link, maybe not yet by the
+ * UART), and a wait for them: lets a lock-step test know its command is in before advancing. */
+uint64_t gs_host_bytes(gs_t *g);
+int gs_wait_host_bytes(gs_t *g, uint64_t total, uint32_t timeout_ms);
 void gs_pace(gs_t *g, double speed);     /* >0: keep within speed x real time from now; 0: as fast as possible */
 uint64_t gs_cycle(gs_t *g);
 uint32_t gs_frequency(gs_t *g);

@@ -734,6 +734,13 @@ int gs_join(gs_t *g)
 
 int gs_running(gs_t *g) { return atomic_load(&g->bg_running); }
 
+uint64_t gs_host_bytes(gs_t *g) { return atomic_load(&g->link.in.head); }
+
+int gs_wait_host_bytes(gs_t *g, uint64_t total, uint32_t timeout_ms)
+{
+	return link_wait_in(&g->link, total, timeout_ms);
+}
+
 void gs_stop(gs_t *g) { atomic_store(&g->stop, 1); }
 void gs_clear_stop(gs_t *g) { atomic_store(&g->stop, 0); }
 

@@ -89,7 +89,10 @@ static int pump_in(link_t *l, int fd)
 			len = space;
 		ssize_t n = read(fd, l->in.buf + off, len);
 		if (n > 0) {
+			pthread_mutex_lock(&l->in_lock);
 			atomic_store_explicit(&l->in.head, h + (size_t)n, memory_order_release);
+			pthread_cond_broadcast(&l->in_cond);
+			pthread_mutex_unlock(&l->in_lock);
 			continue;
 		}
 		if (n == 0)
@@ -122,6 +125,25 @@ static int pump_out(link_t *l, int fd)
 			return 0;
 		return -1;
 	}
+}
+
+int link_wait_in(link_t *l, uint64_t total, uint32_t timeout_ms)
+{
+	struct timespec until;
+	clock_gettime(CLOCK_REALTIME, &until);
+	until.tv_sec += timeout_ms / 1000;
+	until.tv_nsec += (long)(timeout_ms % 1000) * 1000000L;
+	if (until.tv_nsec >= 1000000000L) {
+		until.tv_sec++;
+		until.tv_nsec -= 1000000000L;
+	}
+	pthread_mutex_lock(&l->in_lock);
+	int r = 0;
+	while (atomic_load(&l->in.head) < total && r == 0)
+		r = pthread_cond_timedwait(&l->in_cond, &l->in_lock, &until);
+	int ok = atomic_load(&l->in.head) >= total;
+	pthread_mutex_unlock(&l->in_lock);
+	return ok ? 0 : -1;
 }
 
 static void discard_out(link_t *l)
@@ -309,6 +331,8 @@ int link_open(link_t *l, size_t out_cap, char *err, size_t errlen)
 		return -1;
 	}
 	l->out_limit = l->out.cap;
+	pthread_mutex_init(&l->in_lock, NULL);
+	pthread_cond_init(&l->in_cond, NULL);
 	if (pthread_create(&l->thread, NULL, link_thread, l)) {
 		snprintf(err, errlen, "cannot start the link thread");
 		return -1;
@@ -348,6 +372,8 @@ void link_close(link_t *l)
 		ssize_t n = write(l->wake_fd, &one, sizeof one);
 		(void)n;
 		pthread_join(l->thread, NULL);
+		pthread_cond_destroy(&l->in_cond);
+		pthread_mutex_destroy(&l->in_lock);
 	}
 	if (l->client_fd >= 0)
 		close(l->client_fd);

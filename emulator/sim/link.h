@@ -39,6 +39,8 @@ typedef struct link {
 	atomic_int host_open;    /* 1 while a host holds the port open */
 	atomic_uint open_events; /* +1 each time a host opens the port */
 	_Atomic uint64_t open_wall_ns; /* wall time of the last open */
+	pthread_mutex_t in_lock;       /* with in_cond: lets a caller wait for host bytes */
+	pthread_cond_t in_cond;
 } link_t;
 
 int link_open(link_t *l, size_t out_cap, char *err, size_t errlen);
@@ -52,5 +54,7 @@ void link_kick(link_t *l);                   /* wake the I/O thread if bytes wai
 int link_in_get(link_t *l, uint8_t *b);      /* 1 if a host byte was taken */
 
 uint64_t link_wall_ns(void);
+/* Block until the host side has written `total` bytes since start (or timeout): 0 if it has. */
+int link_wait_in(link_t *l, uint64_t total, uint32_t timeout_ms);
 
 #endif

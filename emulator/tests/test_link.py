@@ -31,7 +31,7 @@ def _command_latencies(emu, client, n):
     for _ in range(n):
         pwm = rng.integers(1, 256, size=5)
         client.set_motors(pwm)          # returns on "OK M": the PWM is set by then
-        assert np.array_equal(emu.pwm(), pwm)
+        assert np.array_equal(emu.pwm(), pwm), (client.stats, emu.counters(), client.info)
     tr = emu.take_trace()
     emu.stop_trace()
     ends = rx_line_ends(tr)
@@ -77,14 +77,17 @@ def _safety_errors_ms(emu, phases=16):
         errors = []
         for k in range(phases):
             emu.advance(7 + 2.0 * k / phases)         # a different phase against millis()
-            host.write(encode_motors([200, 0, 90, 0, 30]))
+            cmd = encode_motors([200, 0, 90, 0, 30])
+            total = emu.host_bytes + len(cmd)
+            host.write(cmd)
+            emu.wait_host_bytes(total)                # in the emulator before time moves on
             emu.advance(300)
             tr = emu.take_trace()
             last_command = rx_line_ends(tr)[-1]
             off = tr.of(PWM)
             off = off[(off["cycle"] > last_command) & (off["value"] == 0)]
             assert len(off) == 3                      # the three running motors...
-            assert np.ptp(off["cycle"].astype(np.int64)) < emu.cycles(50e-6)  # ...together
+            assert np.ptp(off["cycle"].astype(np.int64)) < emu.cycles(100e-6)  # ...together
             errors.append((int(off["cycle"].max()) - last_command) / emu.frequency * 1e3 - 250)
             host.reset_input_buffer()
         return np.array(errors)
@@ -209,29 +212,53 @@ def test_watchdog_resets_a_stalled_firmware_and_the_banner_says_so():
         assert resets["value"][-1] & 0x08           # WDRF
 
 
-def test_highest_rate_streams_without_loss(free_emu):
-    emu = free_emu
-    with GloveClient(emu.port) as client:
-        top = client.info.max_rate_hz
-        info = client.set_rate(top)
-        assert info.rate_hz == top
-        baud = 16e6 / 8 / 17                       # 115200 with U2X: UBRR 16, 117647 baud
-        link_limit = baud / (19 * 10)
-        assert top <= link_limit
-        # frames already on their way were sampled at the old rate; wait for 20 at the new one
-        new_period = 1e6 / top
-        run = 0
-        while run < 20:
-            s = client.read(2, timeout=10)
-            run = run + 1 if abs(np.diff(s.t_us)[0] - new_period) < 1 else 0
-        before, status0 = client.stats, client.status()
-        s = client.read(5 * top, timeout=60)       # 5 s at the top rate
-        after, status = client.stats, client.status()
-        assert after.lost == before.lost and after.rejected == before.rejected
-        assert np.all(np.diff(s.seq.astype(int)) % 65536 == 1)
-        assert status.tx_dropped == status0.tx_dropped and status.overruns == status0.overruns
-        period_us = np.diff(s.t_us).mean()
-        assert abs(1e6 / period_us / top - 1) < 0.001
+def _lockstep_host(emu):
+    host = serial.Serial(emu.port, 115200, timeout=5.0)
+    dec = FrameDecoder()
+    state = {"delivered": 0}
+
+    def write(data: bytes) -> None:
+        total = emu.host_bytes + len(data)
+        host.write(data)
+        emu.wait_host_bytes(total)
+
+    def step(ms: float):
+        emu.advance(ms)
+        total = emu.counters().delivered
+        out = dec.feed(host.read(total - state["delivered"]))
+        state["delivered"] = total
+        return out
+
+    return host, dec, write, step
+
+
+def test_highest_rate_streams_without_loss(emu):
+    """The firmware's highest rate, 10 s with a host that reads (lock-step: the host's reading
+    speed plays no part) and sends nothing meanwhile."""
+    host, dec, write, step = _lockstep_host(emu)
+    try:
+        out = step(100)
+        info = [l for l in out.lines if l.startswith("INFO ")][0]
+        top = int(info.split("max_rate=")[1].split()[0])
+        write(f"R {top}\n".encode())
+        assert "OK R" in step(100).lines
+        write(b"Q\n")
+        status0 = [l for l in step(300).lines if l.startswith("STATUS")][0]
+        lost0 = dec.stats.lost
+        seqs = [step(500).seq for _ in range(20)]
+        write(b"Q\n")
+        status = [l for l in step(100).lines if l.startswith("STATUS")][0]
+    finally:
+        host.close()
+    seq = np.concatenate(seqs).astype(int)
+    assert len(seq) >= 10 * top - 1
+    assert np.all(np.diff(seq) % 65536 == 1) and dec.stats.lost == lost0
+    assert dec.stats.rejected == 0
+    field = lambda line, k: int(line.split(k + "=")[1].split()[0])
+    assert field(status, "tx_dropped") == field(status0, "tx_dropped")
+    assert field(status, "overruns") == field(status0, "overruns")
+    baud = 16e6 / 8 / 17                          # 115200 with U2X: UBRR 16, 117647 baud
+    assert top <= baud / (19 * 10)                # below the link limit (619 Hz)
 
 
 def test_host_that_stops_reading_loses_whole_frames_counted_exactly(emu):

@@ -101,6 +101,11 @@ class LockstepHost:
         self.dec = FrameDecoder()
         self.delivered = 0
 
+    def write(self, data: bytes) -> None:
+        total = self.emu.host_bytes + len(data)
+        self.ser.write(data)
+        self.emu.wait_host_bytes(total)   # in the emulator before simulated time moves on
+
     def step(self, ms):
         self.emu.advance(ms)
         total = self.emu.counters().delivered
@@ -115,7 +120,7 @@ def test_operator_stops_closing_when_it_feels_the_vibration(emu):
     host = LockstepHost(emu)
     try:
         host.step(100)                                   # reset on open, banner
-        host.ser.write(encode_timeout(10000))            # one command keeps the motor on
+        host.write(encode_timeout(10000))            # one command keeps the motor on
         host.step(20)
         emu.start_trace([PWM])
         emu.set_flex(1, op)
@@ -125,7 +130,7 @@ def test_operator_stops_closing_when_it_feels_the_vibration(emu):
         for _ in range(150):                             # 1.5 s, 10 ms at a time
             out = host.step(10)
             if len(out) and not sent and out.readings[:, 1].min() <= touch:
-                host.ser.write(encode_motors([0, 200, 0, 0, 0]))
+                host.write(encode_motors([0, 200, 0, 0, 0]))
                 sent = True
             last.append(out.readings[:, 1])
         pwm = emu.take_trace().of(PWM, 1)
