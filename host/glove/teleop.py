@@ -189,6 +189,7 @@ class TeleopLog:
     """Everything the loop saw and did, one row per control tick (numpy arrays after `finish`)."""
 
     t: list | np.ndarray = field(default_factory=list)            # robot time (s)
+    tick: list | np.ndarray = field(default_factory=list)         # clock tick index (from 0)
     flexion: list | np.ndarray = field(default_factory=list)      # (5,) calibrated, filtered
     readings: list | np.ndarray = field(default_factory=list)     # (5,) newest raw reading
     sample_seq: list | np.ndarray = field(default_factory=list)   # its sequence number
@@ -209,7 +210,7 @@ class TeleopLog:
     feedback_errors: int = 0
 
     def finish(self) -> "TeleopLog":
-        for name in ("t", "flexion", "readings", "sample_seq", "sample_t", "new_samples", "q", "q_target",
+        for name in ("t", "tick", "flexion", "readings", "sample_seq", "sample_t", "new_samples", "q", "q_target",
                      "wrist_target", "wrist", "ik_error", "force", "pwm", "sent", "tick_wall"):
             setattr(self, name, np.asarray(getattr(self, name)))
         return self
@@ -258,7 +259,7 @@ class Teleoperator:
         latest = None
         ok = False
         try:
-            for _ in range(n_ticks):
+            for k in range(n_ticks):
                 if stop is not None and stop():
                     break
                 want = self.clock.tick()
@@ -285,6 +286,7 @@ class Teleoperator:
                 sent = sender.set(pwm, robot.time) if sender is not None else False
                 self.last_pwm = pwm
                 log.t.append(robot.time)
+                log.tick.append(k)
                 log.flexion.append(self._flexion.copy())
                 log.readings.append(latest.readings.copy())
                 log.sample_seq.append(latest.seq)

@@ -30,26 +30,42 @@ CHANNELS = 5
 
 @dataclass
 class LinkTiming:
-    """Per-frame and per-tick timing gathered from the trace (simulated seconds)."""
+    """Exact timing of one lock-stepped run, from the emulator's trace (simulated seconds)."""
 
-    frame_seq: list = field(default_factory=list)       # frames complete on the wire, in order
-    frame_sampled: list = field(default_factory=list)   # Timer1 interrupt that started its scan
-    frame_done: list = field(default_factory=list)      # its last stop bit left the UART
-    tick_time: list = field(default_factory=list)       # simulated time at the end of each tick
-    tick_newest: list = field(default_factory=list)     # newest complete frame's seq at that tick
-    pwm_events: list = field(default_factory=list)      # (time, motor, duty)
-    rx_line_ends: list = field(default_factory=list)    # time a host command line was complete
+    frame_seq: np.ndarray        # (n,) frames the firmware sent, in order
+    frame_sampled: np.ndarray    # (n,) the Timer1 interrupt that started the frame's scan
+    frame_done: np.ndarray       # (n,) the frame's last stop bit left the UART
+    tick_time: np.ndarray        # (k,) simulated time at the end of each tick
+    tick_newest: np.ndarray      # (k,) newest complete frame's seq at that tick (-1: none yet)
+    pwm_events: np.ndarray       # (m, 3) time, motor, duty of every motor duty change
+    rx_line_ends: np.ndarray     # (r,) a host command line was complete in the UART receiver
+
+    def sampled_of(self, seq: np.ndarray, tick: np.ndarray) -> np.ndarray:
+        """Sample instant of the frame with sequence number seq[i] that was newest at tick[i]."""
+        out = np.full(len(seq), np.nan)
+        for i, (s, k) in enumerate(zip(np.asarray(seq, int), np.asarray(tick, int))):
+            cand = np.nonzero((self.frame_seq == s) & (self.frame_done <= self.tick_time[k] + 1e-12))[0]
+            if len(cand):
+                out[i] = self.frame_sampled[cand[-1]]
+        return out
 
 
 class LockStepClock:
-    """A ControlClock (glove.teleop) that advances the emulator one control period per tick."""
+    """A ControlClock (glove.teleop) that advances the emulator one control period per tick.
+
+    After each advance it decodes the firmware's UART output from the trace with the host's
+    reference decoder: the newest complete frame is the one the client must have before the tick's
+    control step. The whole trace is kept, so `timing()` can report exact per-frame latencies.
+    """
 
     def __init__(self, emu: Emulator, period_s: float) -> None:
         self.emu = emu
         self.period_ms = period_s * 1000.0
         self._decoder = FrameDecoder()
-        self._timer1: list[float] = []
-        self.timing = LinkTiming()
+        self._traces: list = []
+        self._tick_time: list[float] = []
+        self._tick_newest: list[int] = []
+        self._newest = -1
         self.hooks: list = []          # callables(sim_time) run before each advance
         emu.start_trace([TX, RX, PWM, TIMER1])
         emu.take_trace()               # forget what happened before
@@ -59,46 +75,50 @@ class LockStepClock:
             hook(self.emu.time_s)
         self.emu.advance(self.period_ms)
         tr = self.emu.take_trace()
-        f = self.emu.frequency
-        t1 = tr.of(TIMER1)["cycle"] / f
-        self._timer1.extend(t1.tolist())
-        tx = tr.of(TX)
-        cpb = self.emu.counters().cycles_per_byte if len(tx) else 0
-        data = tx["value"].astype(np.uint8).tobytes()
-        timing = self.timing
+        self._traces.append(tr)
+        data = tr.of(TX)["value"].astype(np.uint8).tobytes()
         if data:
-            # A frame is complete when its last byte's stop bit is out; decode incrementally.
-            ends = (tx["cycle"].astype(np.int64) + cpb) / f
-            # feed byte by byte only as much as needed: decode the chunk, then attribute each frame
-            # to the end time of its last byte by counting bytes consumed
             out = self._decoder.feed(data)
-            n = len(out)
-            if n:
-                # the last frame of the chunk ends at or before the chunk's last byte; frames end
-                # 19 bytes apart when back to back: a close bound, exact for the newest frame
-                last_end = ends[-1]
-                for k in range(n):
-                    seq = int(out.seq[k])
-                    done = last_end if k == n - 1 else ends[max(0, len(ends) - 19 * (n - 1 - k) - 1)]
-                    timing.frame_seq.append(seq)
-                    timing.frame_done.append(float(done))
-                    timing.frame_sampled.append(self._sample_time(done))
-        rx = tr.of(RX)
-        timing.rx_line_ends.extend((rx["cycle"][rx["value"] == 0x0A] / f).tolist())
-        for e in tr.of(PWM):
-            timing.pwm_events.append((float(e["cycle"] / f), int(e["ch"]), int(e["value"])))
-        timing.tick_time.append(self.emu.time_s)
-        newest = timing.frame_seq[-1] if timing.frame_seq else None
-        timing.tick_newest.append(-1 if newest is None else newest)
-        return newest
+            if len(out):
+                self._newest = int(out.seq[-1])
+        self._tick_time.append(self.emu.time_s)
+        self._tick_newest.append(self._newest)
+        return None if self._newest < 0 else self._newest
 
-    def _sample_time(self, done: float) -> float:
-        """The Timer1 interrupt (scan start) that produced a frame completed at `done`."""
-        t = np.asarray(self._timer1)
-        before = t[t <= done - 0.0003]   # a scan takes ~0.5 ms before anything is sent
-        if len(self._timer1) > 64:
-            del self._timer1[:-32]
-        return float(before[-1]) if len(before) else float("nan")
+    def close(self) -> None:
+        self.emu.stop_trace()
+
+    def timing(self) -> LinkTiming:
+        from emulator.measure import wire_frames
+        from emulator.trace import Trace
+
+        f = self.emu.frequency
+        if self._traces:
+            trace = Trace(np.concatenate([t.events for t in self._traces]), f)
+        else:
+            trace = Trace(np.zeros(0, dtype=self.emu.take_trace().events.dtype), f)
+        frames = wire_frames(trace, self.emu.counters().cycles_per_byte)
+        t1 = trace.of(TIMER1)["cycle"].astype(np.int64)
+        # The frame's t_us is the device clock at its sampling instant, so device time and
+        # simulated time differ by one constant (the boot). Estimate it from the Timer1 interrupt
+        # just before each frame started, then take the interrupt nearest to each t_us.
+        sampled = np.full(len(frames), np.nan)
+        if len(t1) and len(frames):
+            k = np.searchsorted(t1, frames.start_cycle, side="right") - 1
+            ok = k >= 0
+            dev = frames.t_us * 1e-6
+            offset = np.median(t1[k[ok]] / f - dev[ok]) if ok.any() else 0.0
+            guess = (dev + offset) * f
+            j = np.clip(np.searchsorted(t1, guess), 1, len(t1) - 1)
+            j = np.where(np.abs(t1[j - 1] - guess) < np.abs(t1[j] - guess), j - 1, j)
+            sampled = t1[j] / f
+        pwm = trace.of(PWM)
+        rx = trace.of(RX)
+        return LinkTiming(
+            frame_seq=frames.seq % 65536, frame_sampled=sampled, frame_done=frames.end_cycle / f,
+            tick_time=np.asarray(self._tick_time), tick_newest=np.asarray(self._tick_newest),
+            pwm_events=np.column_stack([pwm["cycle"] / f, pwm["ch"], pwm["value"]]) if len(pwm) else np.zeros((0, 3)),
+            rx_line_ends=rx["cycle"][rx["value"] == 0x0A] / f)
 
 
 class EmulatedHand:

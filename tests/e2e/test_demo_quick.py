@@ -1,0 +1,109 @@
+"""`python -m glove.demo --quick` end to end: the emulated glove (real firmware ELF in simavr)
+teleoperates the MuJoCo iCub through the real host client, demonstrations are recorded, the ProMP
+is learned, the reproduction must stack the cups, and every study path runs once.
+
+One run of the command (a subprocess, as `make demo` runs it) is shared by the checks below; they
+read what it wrote. The run takes about a minute of two shared cores.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+ELF = ROOT / "build" / "firmware" / "firmware.elf"
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    if not ELF.exists():
+        pytest.fail(f"{ELF} is missing: run `make firmware` (make test builds it first)")
+    out = tmp_path_factory.mktemp("demo") / "report"
+    env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
+    proc = subprocess.run([sys.executable, "-m", "glove.demo", "--quick", "--out", str(out), "--no-progress"],
+                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
+    return proc, out
+
+
+def metrics(out: Path) -> dict:
+    return json.loads((out / "metrics.json").read_text())
+
+
+def test_the_command_succeeds_and_says_where_the_report_is(quick_run):
+    proc, out = quick_run
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
+    assert f"report: {out / 'report.md'}" in proc.stdout
+    assert "reproduction stacked: True" in proc.stdout
+
+
+def test_every_demonstration_and_the_reproduction_stack_the_cups(quick_run):
+    m = metrics(quick_run[1])
+    assert [d["stacked"] for d in m["demonstrations"]] == [True, True]
+    assert m["reproduction"]["success"] is True
+    assert m["reproduction"]["lift_height_cm"] > 8.0
+    assert m["ok"] is True
+
+
+def test_the_stream_is_complete_at_350_hz_and_latencies_are_measured(quick_run):
+    st = metrics(quick_run[1])["stream"]
+    assert abs(st["stream_rate_hz"] - 350.0) < 0.5
+    assert st["lost_frames"] == 0 and st["rejected"] == 0 and st["late_ticks"] == 0
+    # a frame is 19 bytes at 115200 baud (1.6 ms) after a ~0.5 ms scan
+    assert 1.6 < st["frame_latency_ms"]["mean"] < 5.0
+    # a 200 Hz tick uses a sample at most one control period plus one frame old
+    assert st["sample_age_at_control_ms"]["max"] < 5.0 + 2.857 + 5.0
+    # force feedback reached the motor pins of the emulated board
+    assert 0 < st["feedback_latency_ms"]["mean"] < 50.0
+
+
+def test_demonstrations_carry_force_feedback_and_are_recorded_without_loss(quick_run):
+    from glove.recording import Recording
+
+    out = quick_run[1]
+    m = metrics(out)
+    for d in m["demonstrations"]:
+        assert d["feedback_commands"] > 10
+        assert max(d["peak_force_N"]) > 0.5        # the fingers touched the cup
+        rec = Recording.load(out / "demos" / d["name"])
+        assert rec.meta["lost_frames"] == 0 and rec.meta["complete"] is True
+        q = rec.streams["q_target"].values
+        assert q.shape == (3000, 18)
+        pwm = rec.streams["pwm"].values
+        assert pwm.max() > 50                      # the motors were driven while grasping
+        assert np.all(pwm[-50:] == 0)              # and stopped once the hand let go
+
+
+def test_the_promp_and_the_figures_are_written(quick_run):
+    from glove.promp import load
+
+    out = quick_run[1]
+    promp = load(out / "promp.npz")
+    assert promp.n_joints == 13
+    for name in ("promp_figure3.png", "feedback_pwm.png", "force_feedback_study.png", "generalization.png",
+                 "gains.png", "demonstration.gif", "reproduction.gif", "report.md"):
+        assert (out / name).stat().st_size > 1000, name
+    from glove.calibration import Calibration
+    cal = Calibration.load(out / "calibration.json")
+    assert np.all(cal.open > cal.closed)   # on the documented wiring a bent sensor reads lower
+    text = (out / "report.md").read_text()
+    assert "Study 1: force feedback" in text and "Study 2" in text and "Study 3" in text
+
+
+def test_every_study_path_ran(quick_run):
+    s = metrics(quick_run[1])["studies"]
+    fb = s["force_feedback"]["summary"]
+    feel, numb = fb["with_feedback"], fb["without_feedback"]
+    assert feel["trials"] == numb["trials"] == 1
+    # the operator who feels the vibration stops closing earlier and squeezes less
+    assert feel["closed_flexion"]["mean"] < numb["closed_flexion"]["mean"]
+    assert feel["peak_squeeze_N"]["mean"] < numb["peak_squeeze_N"]["mean"]
+    gen = s["generalization"]["positions"]
+    assert len(gen) == 1 and {"mean", "conditioned"} <= set(gen[0])
+    assert set(s["gains"]) == {"fixed", "variance_aware"}
+    assert s["gains"]["fixed"]["tracking_rms_arm_rad"] > 0
