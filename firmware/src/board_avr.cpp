@@ -345,8 +345,12 @@ void board_init(void) {
   board_pwm_init(); /* motors off */
   board_adc_init();
   board_uart_init();
-  /* Timer1 is started by app_init() through board_timer_start(). */
+  /* Timer1 is started by app_init() through board_timer_start(). The core's init() also started
+   * Timers 2 and 5 for analogWrite(), which nothing here uses: stop them (an emulator then has two
+   * timers fewer to simulate: simavr runs this firmware twice as fast). */
   TCCR1B = 0;
   TIMSK1 = 0;
+  TCCR2B = 0;
+  TCCR5B = 0;
   sei();
 }

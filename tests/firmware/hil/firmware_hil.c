@@ -147,14 +147,15 @@ int main(int argc, char **argv) {
   int next_line = 0, next_byte = 0;
   avr_cycle_count_t next_send = 0;
   avr_cycle_count_t last_cycle = 0;
-  unsigned long long awake = 0;
+  unsigned long long asleep = 0;
 
   while (avr->cycle < end) {
     avr_cycle_count_t before = avr->cycle;
-    int was_awake = avr->state == cpu_Running;
+    int was_asleep = avr->state == cpu_Sleeping;
     int state = avr_run(avr);
-    if (was_awake && avr->cycle >= before) awake += avr->cycle - before;
-
+    /* simavr jumps the clock to the next event in the same step as the sleep instruction, and wakes
+     * in the step that ends a sleep: both steps' cycles are sleep. */
+    if ((was_asleep || state == cpu_Sleeping) && avr->cycle >= before) asleep += avr->cycle - before;
     if (state == cpu_Done || state == cpu_Crashed) {
       fprintf(stderr, "simavr stopped: state %d at cycle %llu\n", state, (unsigned long long)avr->cycle);
       return 1;
@@ -183,7 +184,7 @@ int main(int argc, char **argv) {
       break;
     }
   }
-  printf("S %llu %llu\n", awake, (unsigned long long)avr->cycle);
+  printf("S %llu %llu\n", (unsigned long long)avr->cycle - asleep, (unsigned long long)avr->cycle);
   fflush(stdout);
   return 0;
 }
