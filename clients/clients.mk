@@ -5,7 +5,8 @@
 #
 #   make octave-test   Octave client tests (clients/matlab/tests/run_all.m)
 #   make java-test     Java client: JUnit 5 tests, Maven offline (dependencies fetched once)
-.PHONY: octave-test java-test java-deps
+#   make clients-bench the Octave decoder's CPU cost at 350 Hz, against a per-byte baseline
+.PHONY: octave-test java-test java-deps clients-bench
 CLIENT_TESTS := octave-test java-test
 
 CLIENTS_BUILD := $(BUILD)/clients
@@ -41,3 +42,7 @@ java-test: java-deps firmware emulator
 	      if (match(s, f[k] "=\"[0-9]+\"")) n[f[k]] += substr(s, RSTART + length(f[k]) + 2, RLENGTH - length(f[k]) - 3) } \
 	    END { printf "java client tests: %d run, %d skipped, %d failed\n", n["tests"], n["skipped"], n["failures"] + n["errors"] }' \
 	  $(CLIENTS_BUILD)/java/surefire-reports/TEST-*.xml
+
+clients-bench:
+	@cd $(ROOT) && octave-cli --no-gui --quiet --no-init-file \
+	  --eval "addpath('clients/matlab/bench'); glove_bench" $(OCTAVE_QUIET_EXIT)

@@ -246,7 +246,7 @@ classdef GloveClient < handle
       end
       obj.requireOpen();
       line = GloveProtocol.encode(letter, args, obj.Info);   % range errors raise before sending
-      write(obj.Serial, uint8(line), 'uint8');
+      obj.send(line);
       obj.Expected{end + 1} = struct('letter', upper(letter), 'wanted', true);
       t0 = tic;
       while isempty(obj.Replies)
@@ -266,6 +266,14 @@ classdef GloveClient < handle
   end
 
   methods (Access = private)
+    function send(obj, line)
+      try
+        write(obj.Serial, uint8(line), 'uint8');
+      catch err
+        error('glove:io', 'GloveClient: writing to %s failed (unplugged?): %s', obj.Port, err.message);
+      end
+    end
+
     function requireOpen(obj)
       if isempty(obj.Serial)
         error('glove:closed', 'GloveClient: the port %s is closed', obj.Port);
@@ -273,6 +281,14 @@ classdef GloveClient < handle
     end
 
     function data = readAvailable(obj, wait)
+      try
+        data = obj.readPort(wait);
+      catch err
+        error('glove:io', 'GloveClient: reading %s failed (unplugged?): %s', obj.Port, err.message);
+      end
+    end
+
+    function data = readPort(obj, wait)
       n = obj.Serial.NumBytesAvailable;
       if n == 0 && wait > 0
         if obj.IsOctave
@@ -412,7 +428,7 @@ classdef GloveClient < handle
         period = obj.Info.timeout_ms;
       end
       if toc(obj.LastMotorTic) * 1000 >= period / 3
-        write(obj.Serial, uint8(GloveProtocol.encode('M', obj.LastMotors)), 'uint8');
+        obj.send(GloveProtocol.encode('M', obj.LastMotors));
         obj.Expected{end + 1} = struct('letter', 'M', 'wanted', false);
         obj.LastMotorTic = tic;
       end

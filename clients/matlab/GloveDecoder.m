@@ -45,15 +45,21 @@ classdef GloveDecoder < handle
 
   methods
     function [frames, lines, lineAt] = feed(obj, data)
-      L = GloveDecoder.FRAME_LEN;
+      % The loop below works on local variables only and calls no methods: in Octave every
+      % property access and method call costs tens of microseconds, which at 350 frames a second
+      % in small USB bursts would cost more than the decoding itself.
+      L = 19;
       buf = [obj.Pending, double(reshape(data, 1, []))];
-      obj.Pending = zeros(1, 0);
       n = numel(buf);
       lines = {};
       lineAt = zeros(1, 0);
+      line = obj.Line;
+      lineBad = obj.LineBad;
+      pending = zeros(1, 0);
+      rejected = 0;
 
       % Which 0xA5 bytes (with 19 bytes available) start a valid frame: all checked at once.
-      cand = find(buf(1:max(0, n - L + 1)) == GloveDecoder.SYNC);
+      cand = find(buf(1:max(0, n - L + 1)) == 165);
       valid = false(1, n);
       if ~isempty(cand)
         idx = bsxfun(@plus, cand(:), 0:L - 1);
@@ -63,56 +69,88 @@ classdef GloveDecoder < handle
         valid(cand(ok)) = true;
       end
 
-      frames = zeros(numel(cand), 7);
+      starts = zeros(numel(cand), 1);          % where each accepted frame starts in buf
       nf = 0;
-      special = find(buf == GloveDecoder.SYNC | buf == 10);
+      special = find(buf == 165 | buf == 10);
+      ns = numel(special);
       sp = 1;
       i = 1;
       while i <= n
-        if buf(i) == GloveDecoder.SYNC
+        if buf(i) == 165
           if i > n - L + 1
-            obj.Pending = buf(i:n);       % wait for the rest of this candidate
+            pending = buf(i:n);                % wait for the rest of this candidate
             break;
           end
           if valid(i)
-            f = buf(i:i + L - 1);
             nf = nf + 1;
-            frames(nf, :) = [f(2) + 256 * f(3), ...
-                             f(4) + 256 * (f(5) + 256 * (f(6) + 256 * f(7))), ...
-                             f(8:2:16) + 256 * f(9:2:17)];
-            obj.countSeq(frames(nf, 1));
-            obj.Line = zeros(1, 0);       % a line cut by a frame was damaged: discard it
-            obj.LineBad = false;
+            starts(nf) = i;
+            line = zeros(1, 0);                % a line cut by a frame was damaged: discard it
+            lineBad = false;
             i = i + L;
           else
-            obj.Rejected = obj.Rejected + 1;
-            if ~isempty(obj.Line)
-              obj.LineBad = true;         % a text line never holds 0xA5
-            end
+            rejected = rejected + 1;
+            lineBad = lineBad || ~isempty(line);   % a text line never holds 0xA5
             i = i + 1;
           end
         else
-          while sp <= numel(special) && special(sp) < i
+          while sp <= ns && special(sp) < i
             sp = sp + 1;
           end
-          if sp > numel(special)
-            obj.addToLine(buf(i:n));
-            i = n + 1;
-          elseif buf(special(sp)) == 10
-            obj.addToLine(buf(i:special(sp) - 1));
-            line = obj.finishLine();
-            if ~isempty(line)
-              lines{end + 1} = line; %#ok<AGROW> (a handful per chunk)
+          if sp > ns
+            j = n + 1;                         % text up to the end of what we have
+          else
+            j = special(sp);
+          end
+          chunk = buf(i:j - 1);
+          if any((chunk < 32 & chunk ~= 13) | chunk > 126)
+            lineBad = true;
+          end
+          if numel(line) + numel(chunk) > GloveDecoder.MAX_LINE
+            lineBad = true;
+            line = zeros(1, 0);                % keep nothing of an endless line: it is noise
+          else
+            line = [line, chunk]; %#ok<AGROW> (text is rare)
+          end
+          if j <= n && buf(j) == 10
+            if ~isempty(line) && line(end) == 13
+              line = line(1:end - 1);          % a trailing '\r' is allowed, any other is noise
+            end
+            if ~lineBad && ~isempty(line) && ~any(line == 13)
+              lines{end + 1} = char(line); %#ok<AGROW>
               lineAt(end + 1) = nf; %#ok<AGROW>
             end
-            i = special(sp) + 1;
+            line = zeros(1, 0);
+            lineBad = false;
+            i = j + 1;
           else
-            obj.addToLine(buf(i:special(sp) - 1));
-            i = special(sp);
+            i = j;
           end
         end
       end
-      frames = frames(1:nf, :);
+
+      % The accepted frames, decoded all at once.
+      if nf > 0
+        idx = bsxfun(@plus, starts(1:nf), 0:L - 1);
+        F = reshape(buf(idx), size(idx));
+        frames = [F(:, 2) + 256 * F(:, 3), ...
+                  F(:, 4) + 256 * (F(:, 5) + 256 * (F(:, 6) + 256 * F(:, 7))), ...
+                  F(:, 8:2:16) + 256 * F(:, 9:2:17)];
+        seq = frames(:, 1);
+        if isempty(obj.LastSeq)
+          gaps = mod(diff(seq) - 1, 65536);
+        else
+          gaps = mod(diff([obj.LastSeq; seq]) - 1, 65536);
+        end
+        obj.Lost = obj.Lost + sum(gaps);
+        obj.LastSeq = seq(end);
+        obj.Frames = obj.Frames + nf;
+      else
+        frames = zeros(0, 7);
+      end
+      obj.Pending = pending;
+      obj.Line = line;
+      obj.LineBad = lineBad;
+      obj.Rejected = obj.Rejected + rejected;
     end
 
     function restartSequence(obj)
@@ -132,46 +170,6 @@ classdef GloveDecoder < handle
     end
   end
 
-  methods (Access = private)
-    function countSeq(obj, seq)
-      if ~isempty(obj.LastSeq)
-        obj.Lost = obj.Lost + mod(seq - obj.LastSeq - 1, 65536);
-      end
-      obj.LastSeq = seq;
-      obj.Frames = obj.Frames + 1;
-    end
-
-    function addToLine(obj, bytes)
-      if isempty(bytes)
-        return;
-      end
-      if any(bytes < 32 & bytes ~= 13 | bytes > 126)
-        obj.LineBad = true;
-      end
-      if numel(obj.Line) + numel(bytes) > GloveDecoder.MAX_LINE
-        obj.LineBad = true;
-        obj.Line = zeros(1, 0);           % keep nothing of an endless line; it is noise anyway
-        return;
-      end
-      obj.Line = [obj.Line, bytes];
-    end
-
-    function line = finishLine(obj)
-      bytes = obj.Line;
-      bad = obj.LineBad;
-      obj.Line = zeros(1, 0);
-      obj.LineBad = false;
-      if ~isempty(bytes) && bytes(end) == 13
-        bytes = bytes(1:end - 1);         % a trailing '\r' is allowed ...
-      end
-      if bad || any(bytes == 13)          % ... anywhere else it is a control byte: noise
-        line = '';
-      else
-        line = char(bytes);
-      end
-    end
-  end
-
   methods (Static)
     function crc = crc16(data)
       % CRC-16/CCITT-FALSE of a byte vector (poly 0x1021, init 0xFFFF, no reflection, no xor-out).
@@ -180,9 +178,12 @@ classdef GloveDecoder < handle
 
     function crc = crc16rows(B)
       % CRC-16/CCITT-FALSE of each row of the K x M byte matrix B (double), as a K x 1 column.
-      persistent T
-      if isempty(T)
-        T = zeros(256, 1);
+      % Two bytes per step through a 65536-entry table (the register after 16 more bits): a CRC
+      % is linear, so crc' = T16(crc xor (b1 * 256 + b2)). Eight table steps per frame instead of
+      % sixteen byte steps of four bit operations each, which is what costs time in Octave.
+      persistent T8 T16
+      if isempty(T8)
+        T8 = zeros(256, 1);
         for b = 0:255
           c = bitshift(b, 8);
           for k = 1:8
@@ -192,14 +193,26 @@ classdef GloveDecoder < handle
               c = bitand(bitshift(c, 1), 65535);
             end
           end
-          T(b + 1) = c;
+          T8(b + 1) = c;
+        end
+        v = (0:65535)';
+        c1 = bitxor(mod(v, 256) * 256, T8(floor(v / 256) + 1));      % v, then one zero byte
+        T16 = bitxor(mod(c1, 256) * 256, T8(floor(c1 / 256) + 1));   % ... and another
+      end
+      m = size(B, 2);
+      crc = 65535 * ones(size(B, 1), 1);
+      pairs = floor(m / 2);
+      if pairs > 0
+        W = B(:, 1:2:2 * pairs) * 256 + B(:, 2:2:2 * pairs);
+        for j = 1:pairs
+          crc = T16(bitxor(crc, W(:, j)) + 1);
         end
       end
-      crc = 65535 * ones(size(B, 1), 1);
-      for j = 1:size(B, 2)
-        t = bitxor(bitshift(crc, -8), B(:, j));
-        crc = bitxor(bitand(bitshift(crc, 8), 65535), T(t + 1));
+      if mod(m, 2) == 1                                               % an odd last byte
+        t = bitxor(floor(crc / 256), B(:, m));
+        crc = bitxor(mod(crc, 256) * 256, T8(t + 1));
       end
+      crc = reshape(crc, [], 1);
     end
   end
 end
