@@ -405,6 +405,60 @@ class Emulator:
         self._lib.gs_pwm(self.handle, buf)
         return np.frombuffer(bytes(buf), dtype=np.uint8).copy()
 
+    # -- firmware insight ------------------------------------------------------------------------
+
+    def symbol(self, name: str):
+        """A firmware variable or function by name (C++ names by their bare name too)."""
+        if not hasattr(self, "_symbols"):
+            from .elf import read_symbols
+            self._symbols = read_symbols(self.elf)
+        from .elf import short_name
+        for s in self._symbols:
+            if s.name == name:
+                return s
+        matches = [s for s in self._symbols if short_name(s.name) == name]
+        if len(matches) == 1:
+            return matches[0]
+        raise EmulatorError(f"no single symbol {name!r} in {self.elf}"
+                            + (f" ({len(matches)} match)" if matches else ""))
+
+    def read_symbol(self, name: str) -> bytes:
+        """The bytes of a firmware variable in SRAM now (e.g. a counter the firmware keeps)."""
+        s = self.symbol(name)
+        if s.is_function:
+            raise EmulatorError(f"{name} is a function, not a variable")
+        return self.read_ram(s.address, s.size)
+
+    def start_profile(self) -> None:
+        """Count the instructions the firmware executes, per flash word, from now on."""
+        if self._lib.gs_profile(self.handle, 1) != 0:
+            raise EmulatorError("cannot allocate the profile")
+
+    def take_profile(self) -> dict[str, int]:
+        """Instructions executed per function since start_profile() (or the last take), most
+        first. Counts are instructions, not cycles; interrupts count in their handlers."""
+        from .elf import read_symbols, short_name
+        words = np.zeros(1 << 17, dtype=np.uint32)
+        n = int(self._lib.gs_profile_take(self.handle, words.ctypes.data, words.size))
+        words = words[:n].astype(np.int64)
+        out: dict[str, int] = {}
+        covered = 0
+        for s in read_symbols(self.elf):
+            if not s.is_function or s.size == 0:
+                continue
+            c = int(words[s.address // 2:(s.address + s.size) // 2].sum())
+            if c:
+                name = short_name(s.name)
+                out[name] = out.get(name, 0) + c
+                covered += c
+        rest = int(words.sum()) - covered
+        if rest > 0:
+            out["(outside any function symbol)"] = rest
+        return dict(sorted(out.items(), key=lambda kv: -kv[1]))
+
+    def stop_profile(self) -> None:
+        self._lib.gs_profile(self.handle, 0)
+
     # -- trace -----------------------------------------------------------------------------------
 
     def start_trace(self, kinds=ALL_EVENTS) -> None:

@@ -102,6 +102,9 @@ int gs_join(gs_t *g);                    /* stop and wait; -1 if the core crashe
 int gs_running(gs_t *g);
 /* Bytes the host has written to the port so far (taken in by the link, maybe not yet by the
  * UART), and a wait for them: lets a lock-step test know its command is in before advancing. */
+/* Instruction profile (fast run loop only): counts per flash word since the last take. */
+int gs_profile(gs_t *g, int on);
+uint32_t gs_profile_take(gs_t *g, uint32_t *out, uint32_t max);
 uint64_t gs_host_bytes(gs_t *g);
 int gs_wait_host_bytes(gs_t *g, uint64_t total, uint32_t timeout_ms);
 void gs_pace(gs_t *g, double speed);     /* >0: keep within speed x real time from now; 0: as fast as possible */

@@ -90,6 +90,9 @@ struct gs {
 	double speed;
 	uint64_t pace_wall0, pace_cycle0;
 
+	uint32_t *profile;     /* gs_profile: instructions executed per flash word, or NULL */
+	uint32_t profile_words;
+
 	pthread_t bg;          /* gs_start: free-running on a thread of ours (no Python, no GIL) */
 	int bg_started;
 	atomic_int bg_running;
@@ -492,7 +495,10 @@ static void fast_run(avr_t *avr)
 {
 	avr_flashaddr_t new_pc = avr->pc;
 	if (avr->state == cpu_Running) {
+		uint32_t *profile = ((gs_t *)avr->custom.data)->profile;
 		for (;;) {
+			if (profile)
+				profile[avr->pc >> 1]++; /* pc is a byte address; words are what nm lists x2 */
 			new_pc = avr_run_one(avr);
 			avr_cycle_timer_slot_p next = avr->cycle_timers.timer;
 			if (avr->state != cpu_Running || avr->interrupt_state ||
@@ -619,6 +625,7 @@ void gs_destroy(gs_t *g)
 		signal_clear(&g->sig[c], 0);
 	for (int i = 0; i < g->nfaults; i++)
 		free(g->faults[i].data);
+	free(g->profile);
 	if (g->avr && g->avr->state != cpu_Done)
 		avr_terminate(g->avr);
 	free(g->avr);
@@ -733,6 +740,35 @@ int gs_join(gs_t *g)
 }
 
 int gs_running(gs_t *g) { return atomic_load(&g->bg_running); }
+
+int gs_profile(gs_t *g, int on)
+{
+	pthread_mutex_lock(&g->lock);
+	int r = 0;
+	if (on && !g->profile) {
+		g->profile_words = (g->avr->flashend + 1) / 2;
+		g->profile = calloc(g->profile_words, sizeof *g->profile);
+		r = g->profile ? 0 : -1;
+	} else if (!on) {
+		free(g->profile);
+		g->profile = NULL;
+	}
+	pthread_mutex_unlock(&g->lock);
+	return r;
+}
+
+uint32_t gs_profile_take(gs_t *g, uint32_t *out, uint32_t max)
+{
+	pthread_mutex_lock(&g->lock);
+	uint32_t n = 0;
+	if (g->profile) {
+		n = g->profile_words < max ? g->profile_words : max;
+		memcpy(out, g->profile, n * sizeof *out);
+		memset(g->profile, 0, g->profile_words * sizeof *g->profile);
+	}
+	pthread_mutex_unlock(&g->lock);
+	return n;
+}
 
 uint64_t gs_host_bytes(gs_t *g) { return atomic_load(&g->link.in.head); }
 

@@ -3,7 +3,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from emulator import Emulator, signals
+import pytest
+
+from emulator import Emulator, EmulatorError, signals
 from emulator.trace import ADC, RESET, TIMER1, TX
 from glove.protocol import FrameDecoder
 
@@ -83,3 +85,27 @@ def test_fast_run_loop_matches_simavrs_own(emu, monkeypatch):
         stock.close()
     assert len(a) > 2000
     assert np.array_equal(a.events, b.events)
+
+
+def test_profile_counts_the_firmware_instructions_by_function(emu):
+    emu.advance(50)
+    emu.start_profile()
+    emu.advance(1000)
+    prof = emu.take_profile()
+    total = sum(prof.values())
+    # the sampling interrupt ran 350 times, and it is short: a few dozen instructions each
+    assert 350 * 10 < prof["__vector_17"] < 350 * 200
+    assert "main" in prof and total > 1e5
+    emu.advance(10)
+    assert sum(emu.take_profile().values()) < total / 50   # taking resets the counts
+    emu.stop_profile()
+
+
+def test_firmware_variables_are_readable_by_name(emu):
+    emu.advance(500)
+    s = emu.symbol("timer0_millis")        # the Arduino core's millis() counter
+    assert not s.is_function and s.size == 4
+    ms = int.from_bytes(emu.read_symbol("timer0_millis"), "little")
+    assert abs(ms - 500) <= 2              # the firmware's clock agrees with simulated time
+    with pytest.raises(EmulatorError):
+        emu.symbol("no_such_thing")
