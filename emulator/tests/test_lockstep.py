@@ -109,3 +109,34 @@ def test_firmware_variables_are_readable_by_name(emu):
     assert abs(ms - 500) <= 2              # the firmware's clock agrees with simulated time
     with pytest.raises(EmulatorError):
         emu.symbol("no_such_thing")
+
+
+@pytest.mark.parametrize("cause, banner", [("EXTERNAL", "EXTERNAL"), ("WATCHDOG", "WATCHDOG"),
+                                           ("POWERON", "POWERON")])
+def test_reset_tells_the_firmware_its_cause(emu, cause, banner):
+    emu.advance(50)
+    emu.start_trace([TX, RESET])
+    emu.reset(cause)
+    emu.advance(50)
+    tr = emu.take_trace()
+    out, _ = decode_tx(tr)
+    assert out.lines[0].startswith("BOOT ") and out.lines[0].endswith("reset=" + banner)
+    assert len(tr.of(RESET)) == 1
+    assert out.seq[0] == 0                   # a new boot counts from 0
+
+
+def test_a_firmware_that_stops_the_cpu_is_reported(tmp_path):
+    """A core that can never wake (asleep with interrupts off) stops the emulation with an error,
+    not a hang; reset() brings it back."""
+    import subprocess
+    src = tmp_path / "dead.c"
+    src.write_text("#include <avr/interrupt.h>\n#include <avr/sleep.h>\n"
+                   "int main(void) { cli(); sleep_enable(); sleep_cpu(); for (;;) {} }\n")
+    elf = tmp_path / "dead.elf"
+    subprocess.run(["avr-gcc", "-mmcu=atmega2560", "-Os", "-o", str(elf), str(src)], check=True)
+    with Emulator(elf) as e:
+        with pytest.raises(EmulatorError, match="stopped"):
+            e.advance(10)
+        assert e.counters().crashed
+        e.reset("POWERON")
+        assert not e.counters().crashed

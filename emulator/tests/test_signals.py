@@ -176,3 +176,17 @@ def test_bad_arguments_are_refused(emu, tmp_path):
         emu.run(speed=1.0)
         emu.advance(1)
     emu.pause()
+
+
+def test_operator_runs_while_free_running(emu):
+    """Free-running with an operator steps it from a Python thread at fixed simulated instants."""
+    import math
+    from glove.client import GloveClient
+    op = Operator(close_time_s=2.0)
+    emu.run(speed=math.inf)
+    with GloveClient(emu.port) as client:
+        emu.set_flex(2, op)                   # switches the free run to the operator-stepping loop
+        s = client.read(350, timeout=30)      # a second of frames while the finger closes
+        assert s.readings[-1, 2] < s.readings[0, 2] - 20   # bending lowers the voltage
+        assert 0 < op.flexion < 1
+    emu.pause()
