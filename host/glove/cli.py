@@ -8,6 +8,7 @@
     glove emulate                    start the emulated glove and print its port
     glove recover demos/cup_01       finish a recording that a crash or an unplug interrupted
     glove export demos/cup_01        write demos/cup_01.mat for Matlab
+    glove plot demos/cup_01          draw it: demos/cup_01.png
 
 Every command takes --port (default: $GLOVE_PORT, else the Mega 2560 found by its USB id).
 Exit codes: 0 done, 1 a problem with the glove, a port or a file (the message says which),
@@ -207,6 +208,14 @@ def cmd_export(args) -> int:
     return EXIT_OK
 
 
+def cmd_plot(args) -> int:
+    from .plots import plot_recording
+
+    rec = Recording.load(args.name)
+    print(f"wrote {plot_recording(rec, args.output)}")
+    return EXIT_OK
+
+
 def cmd_motors(args) -> int:
     if args.stop:
         values = None
@@ -352,6 +361,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = add("recover", cmd_recover, "finish a recording interrupted by a crash or unplug", port=False)
     sp.add_argument("name", help="the recording's name (its .partial folder is next to it)")
+
+    sp = add("plot", cmd_plot, "draw a recording (fingers, lost frames, resets, streams) to a PNG", port=False)
+    sp.add_argument("name", help="the recording's name or .npz/.json path")
+    sp.add_argument("-o", "--output", help="the PNG (default: next to the recording)")
 
     sp = add("export", cmd_export, "export a recording to .mat for Matlab/Octave", port=False)
     sp.add_argument("name", help="the recording's name or .npz/.json path")

@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def test_help_everywhere(capsys):
     for argv in ([], ["info"], ["stream"], ["calibrate"], ["record"], ["motors"], ["emulate"],
-                 ["recover"], ["export"]):
+                 ["recover"], ["export"], ["plot"]):
         with pytest.raises(SystemExit) as e:
             main(argv + ["--help"])
         assert e.value.code == 0
@@ -132,3 +132,18 @@ def test_emulate_prints_its_port(capsys):
         pytest.skip("firmware not built")
     assert main(["emulate", "--seconds", "0.3", "--elf", str(ROOT / "build/firmware/firmware.elf")]) == 0
     assert "emulated glove on /dev/pts/" in capsys.readouterr().out
+
+
+def test_plot(capsys, tmp_path):
+    with Recorder(tmp_path / "p") as rec:
+        seq = np.arange(100, dtype=np.uint16)
+        r = (np.arange(100)[:, None] * 5 + np.arange(5) * 100) % 1024
+        keep = np.r_[0:40, 45:100]  # five frames lost
+        boot = (np.arange(100) >= 70).astype(np.int32)  # and a reset
+        t = np.where(boot == 0, seq * 2857, (seq - 70) * 2857).astype(np.int64)
+        rec.add(Samples(seq[keep], t[keep], r[keep].astype(np.uint16), boot[keep]))
+        rec.add_stream("joints", np.arange(10) * 0.02, np.random.default_rng(0).normal(size=(10, 3)), columns=["a", "b", "c"])
+    assert main(["plot", str(tmp_path / "p")]) == 0
+    png = tmp_path / "p.png"
+    assert f"wrote {png}" in capsys.readouterr().out
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000

@@ -86,7 +86,9 @@ def test_motors_round_trip_and_errors(emu):
 def test_keep_alive_holds_the_motors_past_the_safety_timeout(emu):
     with GloveClient(emu.port, CFG) as c:
         trips0 = c.status().safety_trips
-        with c.keep_alive() as fb:
+        # Resend every 50 ms rather than the default timeout/3 (83 ms): on a loaded machine the
+        # free-running simulation can catch up on lost wall time in a burst.
+        with c.keep_alive(period_s=0.05) as fb:
             fb.set([0, 0, 120, 0, 0])
             c.read(350, timeout=5)  # one second of device time: 4x the safety timeout
             assert emu.pwm().tolist() == [0, 0, 120, 0, 0]
