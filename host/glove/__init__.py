@@ -8,8 +8,8 @@
     glove.promp        probabilistic movement primitives (pure numpy)
     glove.robot        the MuJoCo iCub, teleoperation backend
 
-Nothing is imported here, so `import glove.promp` does not pull in pyserial, nor the client numpy
-code the robot. See docs/host.md.
+Nothing is imported here, so `import glove.promp` pulls in neither pyserial nor the client.
+See docs/host.md.
 """
 
 __version__ = "1.0.0"
