@@ -10,14 +10,14 @@ from .conftest import make_demos
 
 def test_bench_prints_both_libraries(monkeypatch, capsys):
     monkeypatch.setenv("OPENBLAS_NUM_THREADS", "1")  # run in this process, no re-exec
-    args = ["--joints", "3", "--samples", "60", "--demos", "2", "3", "--basis", "6", "--repeats", "1",
-            "--em-iter", "2", "--em-ref-samples", "30", "40", "--em-ref-iter", "1", "--reference-demos", "2",
+    args = ["--joints", "2", "--samples", "40", "--demos", "2", "3", "--basis", "5", "--repeats", "1",
+            "--em-iter", "2", "--em-ref-samples", "20", "30", "--em-ref-iter", "1", "--reference-demos", "2",
             "--quiet", "--blas-threads", "1"]
     assert bench.main(args) == 0
     out = capsys.readouterr().out
     assert "fit (ridge)" in out and "std trajectory" in out and "EM, 2 iterations" in out
     assert "(2 timed)" in out  # 3 demos: reference fit timed on 2 and scaled
-    assert "x 30 samples x 2 demos" in out and "x 40 samples x 2 demos" in out
+    assert "x 20 samples x 2 demos" in out and "x 30 samples x 2 demos" in out
     assert "conditioning, 2 demos" in out and "largest size (3 demos)" in out
     assert bench.main(args + ["--max-reference-gb", "1e-6", "--demos", "2"]) == 0
     assert "skipped: would need" in capsys.readouterr().out

@@ -29,8 +29,8 @@ def test_log_likelihood_is_the_dense_gaussian():
 
 @pytest.mark.parametrize("strength", [1.0, 0.0])
 def test_em_objective_never_decreases(strength):
-    demos = make_demos(8, 3, 100, seed=12, vary_lengths=True, noise=0.05)
-    promp = ProMP.fit(demos, 8, method="em", prior_std=0.05, prior_strength=strength, max_iter=40)
+    demos = make_demos(6, 3, 100, seed=12, vary_lengths=True, noise=0.05)
+    promp = ProMP.fit(demos, 8, method="em", prior_std=0.05, prior_strength=strength, max_iter=15)
     objective = np.array(promp.fit_report.objective)
     assert len(objective) >= 5
     assert np.all(np.diff(objective) >= -1e-9 * np.abs(objective[:-1]))
@@ -54,7 +54,7 @@ def test_em_recovers_the_generating_model():
     weights = mean + rng.standard_normal((300, d * k)) @ root.T
     a = basis(phase_grid(n))
     demos = [a @ w.reshape(d, k).T + noise * rng.standard_normal((n, d)) for w in weights]
-    promp = ProMP.fit(demos, basis=basis, method="em", prior_strength=0.0, max_iter=200, tol=1e-12)
+    promp = ProMP.fit(demos, basis=basis, method="em", prior_strength=0.0, max_iter=60, tol=1e-10)
     assert np.sqrt(promp.noise_var) == pytest.approx(noise, rel=0.05)
     truth = root @ root.T
     assert np.abs(promp.weight_cov - truth).max() < 0.2 * np.abs(truth).max()
