@@ -153,3 +153,36 @@ def test_record_from_a_live_glove(fake_glove, tmp_path):
     assert got.meta["lost_frames"] == 0 and got.meta["rate_hz"] == 350
     assert got.meta["device"]["firmware"] == "1.0.0"
     assert np.array_equal(got.samples.readings, g.readings_for(got.samples.seq.astype(np.int64)))
+
+
+def test_unplug_mid_recording_keeps_both_sides(fake_glove, tmp_path):
+    import queue
+    import threading
+
+    g = fake_glove()
+    events: queue.Queue = queue.Queue()
+    counts: queue.Queue = queue.Queue()
+    stop = threading.Event()
+    with GloveClient(g.path, ClientConfig(boot_timeout_s=0.5, reconnect_interval_s=0.05),
+                     on_event=lambda k, m: events.put(k)) as c:
+        t = threading.Thread(target=record, args=(c, tmp_path / "unplugged", None),
+                             kwargs=dict(stop=stop, progress=lambda n, _: counts.put(n)), daemon=True)
+        t.start()
+        while counts.get(timeout=5) < 100:
+            pass
+        g.unplug()
+        assert events.get(timeout=5) == "disconnected"
+        g.plug()
+        assert events.get(timeout=10) == "reconnected"
+        first = counts.get(timeout=5)
+        while counts.get(timeout=5) < first + 100:  # recording goes on after the replug
+            pass
+        stop.set()
+        t.join(timeout=10)
+    rec = Recording.load(tmp_path / "unplugged")
+    assert rec.meta["complete"] is True and rec.meta["boots"] == 2
+    for b in (0, 1):
+        part = rec.samples[rec.samples.boot == b]
+        assert len(part) >= 100
+        assert np.array_equal(part.readings, g.readings_for(part.seq.astype(np.int64)))
+    assert rec.meta["lost_frames"] == 0
