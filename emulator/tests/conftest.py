@@ -18,6 +18,13 @@ def _need(path: Path, target: str) -> None:
 
 
 @pytest.fixture
+def stall_elf() -> Path:
+    """The test-only firmware whose main loop stalls 500 ms after a non-watchdog boot."""
+    _need(STALL_ELF, "firmware-stall")
+    return STALL_ELF
+
+
+@pytest.fixture
 def emu():
     """A fresh emulator in lock-step mode, closed after the test."""
     _need(DEFAULT_LIBRARY, "emulator")

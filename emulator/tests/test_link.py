@@ -18,8 +18,6 @@ from emulator.trace import ADC, PWM, RESET, RX, TX
 from glove.client import GloveClient
 from glove.protocol import FrameDecoder, encode_motors
 
-from .conftest import STALL_ELF, _need
-
 US = 1e-6
 
 
@@ -190,11 +188,10 @@ def test_tcp_socket_url(emu):
     assert emu.counters().host_opens == 1
 
 
-def test_watchdog_resets_a_stalled_firmware_and_the_banner_says_so():
+def test_watchdog_resets_a_stalled_firmware_and_the_banner_says_so(stall_elf):
     """The stall variant hangs its main loop 500 ms after a non-watchdog boot. Lock-step, with a
     raw pyserial host and the host decoder (GloveClient takes a silent port for an unplug)."""
-    _need(STALL_ELF, "firmware-stall")
-    with Emulator(STALL_ELF) as emu, serial.Serial(emu.port, 115200, timeout=2.0) as host:
+    with Emulator(stall_elf) as emu, serial.Serial(emu.port, 115200, timeout=2.0) as host:
         emu.start_trace([RESET])
         dec = FrameDecoder()
         emu.advance(1500)                        # open -> reset, 500 ms, stall, 250 ms watchdog
