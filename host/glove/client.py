@@ -18,6 +18,7 @@ port again, and carries on streaming when the glove is back (samples then have a
 """
 from __future__ import annotations
 
+import dataclasses
 import errno
 import logging
 import os
@@ -635,6 +636,7 @@ class GloveClient:
         if not self.config.reconnect:
             self._end_subscriptions()
             return None
+        reported = ""
         while not self._stop.wait(self.config.reconnect_interval_s):
             try:
                 port = self._port_spec or find_glove_port()
@@ -645,12 +647,20 @@ class GloveClient:
                 boot, info, pending = self._handshake(ser, port)
             except GloveError as e:
                 ser.close()
-                if isinstance(e, UnsupportedProtocolError):
-                    self._emit("error", str(e))
+                if isinstance(e, (UnsupportedProtocolError, NotAGloveError)) and str(e) != reported:
+                    reported = str(e)  # once, not every attempt
+                    self._emit("error", reported)
                 continue
             except Exception:
                 ser.close()
                 continue
+            if not info.streaming:  # left stopped (E 0) and not reset: resume; the OK is stale
+                try:
+                    ser.write(protocol.encode_streaming(True))
+                except (serial.SerialException, OSError):
+                    ser.close()
+                    continue
+                info = dataclasses.replace(info, streaming=True)
             self._ser, self.port, self.boot, self.info = ser, port, boot, info
             self._boot_index += 1
             self._reconnects += 1
