@@ -99,13 +99,15 @@ classdef GloveClient < handle
     end
 
     function close(obj)
-      % Motors off (best effort) and release the port. Safe to call twice.
+      % Motors off (confirmed by the glove's OK X when it answers) and release the port. Safe to
+      % call twice.
       if isempty(obj.Serial)
         return;
       end
       try
-        write(obj.Serial, uint8(GloveProtocol.encode('X')), 'uint8');
+        obj.command('X');
       catch
+        % no answer, or the port is gone: the glove's safety timeout stops the motors
       end
       if ~obj.IsOctave
         delete(obj.Serial);

@@ -6,7 +6,7 @@ function tests = test_emulator()
   tests(end + 1) = struct('name', 'one second of device time: 350 samples, exact timestamps, none lost', 'fn', @stream_second);
   tests(end + 1) = struct('name', 'the callback sees every sample the matrix holds', 'fn', @callback);
   tests(end + 1) = struct('name', 'flex voltages arrive as the right ADC readings', 'fn', @flex_readings);
-  tests(end + 1) = struct('name', 'motor PWM reaches the pins; stop clears them', 'fn', @motors);
+  tests(end + 1) = struct('name', 'motor PWM reaches the pins; stop and close clear them', 'fn', @motors);
   tests(end + 1) = struct('name', 'safety timeout without keep-alive, none with it', 'fn', @keep_alive);
   tests(end + 1) = struct('name', 'rate change shows in INFO and in the timestamps', 'fn', @rate);
   tests(end + 1) = struct('name', 'a watchdog reset is noticed, with its cause, not counted as loss', 'fn', @reset_midstream);
@@ -95,6 +95,9 @@ function motors()
     threw = err.identifier;
   end
   assert(strcmp(threw, 'glove:range'), 'PWM 256 was not refused by the client');
+  g.setMotors([5 5 5 5 5]);
+  g.close();
+  assert(isequal(pwm(emu), [0 0 0 0 0]), 'pins [%s] after close', num2str(pwm(emu)));
 end
 
 function keep_alive()
@@ -106,13 +109,25 @@ function keep_alive()
   g.stream(0.4);                                    % > timeout_ms of device time, no resend
   assert(isequal(pwm(emu), zeros(1, 5)), 'motors still on after the safety timeout');
   assert(g.status().safety_trips == trips0 + 1, 'safety trip not counted');
-  % With the keep-alive (resend every timeout/3): a 600 ms timeout leaves a busy host 400 ms slack.
-  g.setTimeout(600);
+  % With the keep-alive (resend every timeout/3): a 1000 ms timeout leaves a busy host 667 ms
+  % between two polls, plenty even on a loaded 2-core CI machine.
+  g.setTimeout(1000);
   g.KeepAlive = true;
   g.setMotors([0 0 0 0 120]);
-  g.stream(1.5);                                    % more than 2 timeouts of device time
+  S = g.stream(0.1);
+  t_end = S(1, 1) + 2.2;                           % more than 2 timeouts of device time
+  longest = 0;
+  t_now = 0;
+  while t_now < t_end
+    t0 = tic;
+    g.poll(0.05);
+    longest = max(longest, toc(t0));
+    S = g.samples();
+    t_now = S(end, 1);
+  end
   assert(isequal(pwm(emu), [0 0 0 0 120]), 'keep-alive did not keep the motor running');
-  assert(g.status().safety_trips == trips0 + 1, 'a trip happened despite the keep-alive');
+  assert(g.status().safety_trips == trips0 + 1, ...
+         'a trip happened despite the keep-alive (longest poll %.0f ms)', 1000 * longest);
 end
 
 function rate()

@@ -268,20 +268,21 @@ public final class GloveClient implements AutoCloseable {
         return reply;
     }
 
-    /** Motors off (best effort), stop and join both threads, close the port. Safe to call twice. */
+    /**
+     * Motors off (confirmed by the glove's OK X, when it answers), stop and join both threads,
+     * close the port. Safe to call twice.
+     */
     @Override
     public void close() {
         if (!running) {
             return;
         }
-        try {
-            if (linkError == null) {
-                synchronized (writeLock) {
-                    link.write(Protocol.stop().getBytes(StandardCharsets.US_ASCII));
-                }
+        if (linkError == null) {
+            try {
+                stop();                   // and wait for OK X: the motors are off when close returns
+            } catch (IOException | ProtocolException e) {
+                // no answer (or the port is gone): the glove's safety timeout stops the motors
             }
-        } catch (IOException ignored) {
-            // the port is gone already: the glove's safety timeout stops the motors
         }
         running = false;
         keeper.interrupt();

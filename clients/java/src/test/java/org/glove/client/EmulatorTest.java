@@ -12,6 +12,7 @@ import java.io.BufferedReader;
 import java.io.IOException;
 import java.io.InputStreamReader;
 import java.io.OutputStreamWriter;
+import java.io.PrintStream;
 import java.io.Writer;
 import java.net.Socket;
 import java.nio.charset.StandardCharsets;
@@ -248,6 +249,26 @@ class EmulatorTest {
             g.setMotors(1, 2, 3, 4, 5);
             assertArrayEquals(new int[] {1, 2, 3, 4, 5}, pins());
         }
+    }
+
+    @Test
+    void monitorProgramStreamsAndDrivesMotors() throws Exception {
+        assumeTrue(skip == null, skip);
+        java.io.ByteArrayOutputStream out = new java.io.ByteArrayOutputStream();
+        java.io.ByteArrayOutputStream err = new java.io.ByteArrayOutputStream();
+        int status = GloveMonitor.run(new String[] {port, "--seconds", "2.2", "--rate", "200"},
+                new PrintStream(out, true, "UTF-8"), new PrintStream(err, true, "UTF-8"));
+        String text = out.toString("UTF-8");
+        assertEquals(0, status, err.toString("UTF-8"));
+        assertTrue(text.contains("200 Hz"), text);
+        java.util.regex.Matcher m = java.util.regex.Pattern.compile("(\\d+) samples/s  lost 0").matcher(text);
+        int reports = 0;
+        while (m.find()) {
+            reports++;
+            int n = Integer.parseInt(m.group(1));
+            assertTrue(n >= 199 && n <= 201, "samples per second: " + n + "\n" + text);
+        }
+        assertEquals(2, reports, text);
     }
 
     @Test
