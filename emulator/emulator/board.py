@@ -54,7 +54,7 @@ class EmulatorConfig:
     tcp_port: int | None = None      # also serve socket://127.0.0.1:<port> (0: any free port)
     control_period_ms: float = 5.0   # how often closed-loop operators are stepped
     # Timers 2-5 only drive motors or are unused: their duty is read from the registers. True
-    # makes simavr simulate every compare match (the pins then toggle; about 2x slower).
+    # makes simavr simulate every compare match and overflow of them (much slower).
     simulate_idle_timers: bool = False
     initial_mv: float = field(default_factory=lambda: float(Operator().mv()))  # an open hand
 

@@ -106,6 +106,29 @@ def pwm_changes(trace: Trace, motor: int | None = None) -> np.ndarray:
     return trace.of(PWM, ch=motor)
 
 
+def pwm_timeline(trace: Trace, initial=(0, 0, 0, 0, 0)) -> tuple[np.ndarray, np.ndarray]:
+    """The motor duties over simulated time as a step function: (t_s (n,), duty (n, 5)), where
+    duty[k] holds from t_s[k] until t_s[k + 1]. `initial` is the duty before the first event
+    (emu.pwm() when the trace started)."""
+    e = trace.of(PWM)
+    duty = np.empty((len(e) + 1, 5), dtype=np.uint8)
+    duty[0] = initial
+    for k, ev in enumerate(e):
+        duty[k + 1] = duty[k]
+        duty[k + 1, ev["ch"]] = ev["value"]
+    t = np.concatenate([[0.0], e["cycle"].astype(np.float64) / trace.frequency])
+    return t, duty
+
+
+def duty_average(trace: Trace, start_s: float, end_s: float, initial=(0, 0, 0, 0, 0)) -> np.ndarray:
+    """Time-averaged duty of each motor over [start_s, end_s): what a vibration motor feels."""
+    t, duty = pwm_timeline(trace, initial)
+    t[0] = min(t[0], start_s)
+    edges = np.clip(np.concatenate([t, [np.inf]]), start_s, end_s)
+    w = np.diff(edges)
+    return (w[:, None] * duty).sum(axis=0) / (end_s - start_s)
+
+
 def rx_line_ends(trace: Trace) -> np.ndarray:
     """Cycles at which a host line terminator ('\\n') completed in the UART receiver."""
     rx = trace.of(RX)

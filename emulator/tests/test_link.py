@@ -291,3 +291,28 @@ def test_host_that_stops_reading_loses_whole_frames_counted_exactly(emu):
         received = np.concatenate([got.seq, out.seq]).astype(np.int64)
         assert np.array_equal(received, expected[:len(received)])
         assert dec.stats.lost == bad[:np.searchsorted(wire.seq, received[-1]) + 1].sum()
+
+
+def test_pwm_over_simulated_time(emu):
+    """The duty of each motor as a function of simulated time, from the trace."""
+    from emulator.measure import duty_average, pwm_timeline
+    host, dec, write, step = _lockstep_host(emu)
+    try:
+        step(100)
+        emu.start_trace([PWM])
+        t0 = emu.time_s
+        write(encode_motors([255, 0, 100, 0, 0]))
+        step(100)                                     # on for ~100 ms...
+        write(encode_motors([0, 0, 50, 0, 0]))
+        step(400)                                     # ...then motor 2 at 50 until the timeout
+        tr = emu.take_trace()
+    finally:
+        host.close()
+    t, duty = pwm_timeline(tr)
+    assert duty[-1].tolist() == [0, 0, 0, 0, 0]       # the safety timeout switched all off
+    assert 255 in duty[:, 0] and 100 in duty[:, 2] and 50 in duty[:, 2]
+    avg = duty_average(tr, t0, t0 + 0.5)
+    # motor 0 at 255 for ~100 ms of 500; motor 2 at 100 for ~100 ms then 50 for 250 ms
+    assert abs(avg[0] - 255 * 0.2) < 5
+    assert abs(avg[2] - (100 * 0.1 + 50 * 0.25) / 0.5) < 3
+    assert avg[1] == avg[3] == avg[4] == 0
