@@ -11,7 +11,8 @@ EMU_CFLAGS := -std=gnu11 -O2 -g -fPIC -Wall -Wextra -Wno-unused-parameter \
 EMU_LDLIBS := $(or $(shell pkg-config --libs simavr 2>/dev/null),-lsimavr) -lelf -lpthread -lm
 
 .PHONY: emulator emulator-clean
-emulator: $(EMU_LIB)
+# The emulator's tests also run the test-only stall firmware (firmware.mk builds it).
+emulator: $(EMU_LIB) firmware-stall
 
 $(EMU_LIB): $(EMU_SRCS) $(EMU_HDRS) emulator/emulator.mk
 	@mkdir -p $(EMU_OUT)
