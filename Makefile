@@ -14,6 +14,9 @@ BUILD := $(ROOT)/build
 VENV := $(ROOT)/.venv
 PY := $(VENV)/bin/python
 export MUJOCO_GL ?= egl
+# Small matrices everywhere (ProMP, IK): a multithreaded BLAS only adds contention on 2 cores.
+export OPENBLAS_NUM_THREADS ?= 1
+export OMP_NUM_THREADS ?= 1
 
 .PHONY: help bootstrap test bench demo protocol-check python-test
 
@@ -41,7 +44,7 @@ include emulator/emulator.mk
 python-test: bootstrap firmware emulator
 	$(PY) -m pytest -q
 
-test: bootstrap protocol-check native-test firmware emulator python-test $(CLIENT_TESTS)
+test: bootstrap protocol-check native-test pio-native-test firmware emulator python-test $(CLIENT_TESTS)
 	@echo "make test: all suites passed"
 
 # Each part prints its own figures; every ratio is against a baseline measured in the same run.
