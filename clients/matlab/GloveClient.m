@@ -10,10 +10,11 @@ classdef GloveClient < handle
   %   g.close();
   %
   % MATLAB (R2019b or later) uses its built-in serialport; Octave needs the instrument-control
-  % package (loaded here). Neither runs a callback in the background that Octave could not, so the
-  % client is poll-driven: poll(), stream(), waitSamples() and every command read the port, decode
-  % the bytes (GloveDecoder) and call OnSample for each new sample, in order. Samples are kept until
-  % take() or clearSamples(): samples() returns them all as a matrix.
+  % package (loaded here). Octave has no serial callbacks, so the client is poll-driven: poll(),
+  % stream(), waitSamples() and every command read the port, decode the bytes (GloveDecoder) and
+  % call OnSample for each new sample, in order. In MATLAB, startBackground() also does this from
+  % the port's byte callback. Samples are kept until take() or clearSamples(): samples() returns
+  % them all as a matrix.
   %
   % Time: time_s is the device's own timestamp t_us in seconds, unwrapped across its 71.6-minute
   % wrap; the host's arrival time is no clock (the USB bridge delivers bytes in bursts).
@@ -105,6 +106,7 @@ classdef GloveClient < handle
         return;
       end
       try
+        obj.stopBackground();
         obj.command('X');
       catch
         % no answer, or the port is gone: the glove's safety timeout stops the motors
@@ -124,6 +126,25 @@ classdef GloveClient < handle
       obj.requireOpen();
       n = obj.consume(obj.readAvailable(wait));
       obj.keepMotorsAlive();
+    end
+
+    function startBackground(obj)
+      % MATLAB only: decode from serialport's byte callback, so that OnSample runs while the
+      % program does other things (MATLAB runs the callback whenever it is idle, in pause(),
+      % drawnow and the like). Octave has no serial callbacks: call poll() in your loop there.
+      % (Not covered by the automated tests, which run in Octave.)
+      if obj.IsOctave
+        error('glove:octave', ['GloveClient.startBackground needs MATLAB (Octave has no serial ', ...
+              'callbacks): call g.poll() in your loop instead']);
+      end
+      obj.requireOpen();
+      configureCallback(obj.Serial, 'byte', 2 * GloveDecoder.FRAME_LEN, @(~, ~) obj.poll());
+    end
+
+    function stopBackground(obj)
+      if ~obj.IsOctave && ~isempty(obj.Serial)
+        configureCallback(obj.Serial, 'off');
+      end
     end
 
     function n = waitSamples(obj, count, timeout)

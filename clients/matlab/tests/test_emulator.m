@@ -5,6 +5,7 @@ function tests = test_emulator()
   tests(end + 1) = struct('name', 'open waits out the reset and reads BOOT and INFO', 'fn', @banner);
   tests(end + 1) = struct('name', 'one second of device time: 350 samples, exact timestamps, none lost', 'fn', @stream_second);
   tests(end + 1) = struct('name', 'the callback sees every sample the matrix holds', 'fn', @callback);
+  tests(end + 1) = struct('name', 'startBackground says in Octave to poll instead', 'fn', @background_octave);
   tests(end + 1) = struct('name', 'flex voltages arrive as the right ADC readings', 'fn', @flex_readings);
   tests(end + 1) = struct('name', 'motor PWM reaches the pins; stop and close clear them', 'fn', @motors);
   tests(end + 1) = struct('name', 'safety timeout without keep-alive, none with it', 'fn', @keep_alive);
@@ -52,6 +53,22 @@ function callback()
   g.waitSamples(100, 3);
   S = g.samples();
   assert(isequal(seen.Values(:), S(:, 2)), 'callback saw %d samples, matrix has %d', numel(seen.Values), size(S, 1));
+end
+
+function background_octave()
+  if ~exist('OCTAVE_VERSION', 'builtin')
+    error('glove:skip', 'runs in Octave only (MATLAB has serial callbacks)');
+  end
+  emu = glove_emu();
+  g = open_glove(emu);
+  c = onCleanup(@() g.close());
+  id = '';
+  try
+    g.startBackground();
+  catch err
+    id = err.identifier;
+  end
+  assert(strcmp(id, 'glove:octave'), 'startBackground in Octave: %s', id);
 end
 
 function flex_readings()
