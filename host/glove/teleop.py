@@ -137,7 +137,8 @@ class FeedbackSender:
     def set(self, pwm: np.ndarray, t: float, force: bool = False) -> bool:
         """Offer the motor values at robot time t; returns True when they will be sent."""
         pwm = np.asarray(pwm, dtype=np.uint8)
-        due = self._last is None or not np.array_equal(pwm, self._last) or t - self._last_t >= self.resend_s
+        changed = self._last is None or not np.array_equal(pwm, self._last)
+        due = changed or (pwm.any() and t - self._last_t >= self.resend_s)
         if self._last is None and not pwm.any():
             due = False   # motors are off and have never been on: nothing to say
         if force:

@@ -58,6 +58,19 @@ class Segment:
     via: np.ndarray = field(default_factory=lambda: np.zeros(3))   # bow added at mid-segment
 
 
+def _slerp(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
+    """Spherical interpolation between unit quaternions (w x y z), the short way round."""
+    a, b = np.asarray(a, float) / np.linalg.norm(a), np.asarray(b, float) / np.linalg.norm(b)
+    dot = float(np.dot(a, b))
+    if dot < 0:
+        b, dot = -b, -dot
+    if dot > 0.9995:
+        q = a + s * (b - a)
+        return q / np.linalg.norm(q)
+    theta = np.arccos(dot)
+    return (np.sin((1 - s) * theta) * a + np.sin(s * theta) * b) / np.sin(theta)
+
+
 @dataclass(frozen=True)
 class HandEvent:
     """At robot time t, the operator starts closing ("close") or opening ("open") the hand."""
@@ -135,10 +148,18 @@ class ScriptedOperator:
         else:   # start, close, settle, rest, open: hold still
             seg.end = prev_end
 
+    def _orientation(self, tau: float) -> np.ndarray:
+        """Palm orientation: turns from where the arm starts to palm-down over start + approach
+        (a person turns the hand on the way; a jump would swing the arm at the first tick)."""
+        t1 = self._seg("approach").t1
+        s = np.clip(tau / t1, 0.0, 1.0)
+        s = s * s * s * (10 - 15 * s + 6 * s * s)
+        return _slerp(self._quat0, self.quat, s)
+
     def __call__(self, t: float, robot: RobotBackend | None = None):
         if self._t_start is None:
             self._t_start = t
-            self._hold = self.robot.site_pose(WRIST_SITE)[0]
+            self._hold, self._quat0 = self.robot.site_pose(WRIST_SITE)
         tau = t - self._t_start
         while self._current + 1 < len(self.segments) and tau >= self.segments[self._current + 1].t0:
             self._current += 1
@@ -148,7 +169,7 @@ class ScriptedOperator:
         s = np.clip((tau - seg.t0) / max(seg.t1 - seg.t0, 1e-9), 0.0, 1.0)
         blend = s * s * s * (10 - 15 * s + 6 * s * s)
         pos = seg.start + blend * (seg.end - seg.start) + np.sin(np.pi * s) * seg.via
-        return pos, self.quat
+        return pos, self._orientation(tau)
 
     def phase_of(self, name: str) -> float:
         """Where in the demonstration (phase 0..1 of total_s) a segment starts."""

@@ -73,12 +73,17 @@ def actuator_gains(robot: RobotBackend) -> tuple[np.ndarray, np.ndarray]:
 def reproduce(robot: RobotBackend, promp: ProMP, duration_s: float = 15.0, *,
               stiffness: np.ndarray | None = None, damping: np.ndarray | None = None,
               upper: str = "cup_a", lower: str = "cup_b", extra_hold_s: float = 2.0,
-              on_tick: Callable[[RobotBackend], None] | None = None) -> Reproduction:
+              on_tick: Callable[[RobotBackend], None] | None = None,
+              replan: dict[float, Callable[[RobotBackend, ProMP, float], ProMP]] | None = None) -> Reproduction:
     """Track the ProMP mean for `duration_s` at the robot's control rate and judge the stacking.
 
     stiffness/damping: (n_steps, 13) per tick and learned joint, or None for the controllers' own
     gains (fixed). After the movement the check keeps watching (holding the last posture) for up
     to `extra_hold_s` so a cup released near the end can come to rest.
+
+    replan: {phase: fn(robot, promp, phase) -> ProMP}: at that phase the ProMP is replaced by what
+    fn returns (e.g. conditioned on via points from what the robot perceives then); the rest of
+    the movement tracks the new mean.
     """
     period = robot.control_period
     n = int(round(duration_s / period)) + 1
@@ -97,7 +102,14 @@ def reproduce(robot: RobotBackend, promp: ProMP, duration_s: float = 15.0, *,
     lift = 0.0
     ts, qs, refs, fs = [], [], [], []
     lo, hi = robot.joint_limits()
+    pending = sorted((replan or {}).items())
     for i in range(n):
+        z = i / (n - 1)
+        while pending and z >= pending[0][0] - 1e-12:
+            _, fn = pending.pop(0)
+            promp = fn(robot, promp, z)
+            ref13[i:] = promp.mean_trajectory(n)[i:]
+            vel13[i:] = promp.mean_velocity(n, duration_s)[i:]
         q, qd = robot.joint_positions(), robot.joint_velocities()
         full_ref = expand_learned(ref13[i])
         ql, qdl = q[learned], qd[learned]

@@ -22,6 +22,7 @@
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -172,6 +173,32 @@ def conditioned_promp(promp: ProMP, phases: dict[str, float], nominal: dict[str,
         return promp.condition_via(vias, within_std=False)
 
 
+def place_replanner(phases: dict[str, float], plan: StackPlan, cup, clearance: float,
+                    std: float = 1e-3) -> Callable:
+    """A reproduce() replan hook: once the cup is lifted, look where it sits in the hand and condition
+    the rest of the ProMP on arm postures that put it over cup B and then down into it (what the
+    demonstrator did by eye). The current reference stays as it is, so the arm does not jump."""
+    quat = np.asarray(plan.palm_quat, float)
+
+    def replan(robot, promp: ProMP, z_now: float) -> ProMP:
+        offset = robot.object_pose("cup_a")[0] - robot.site_pose(WRIST_SITE)[0]
+        base = robot.object_pose("cup_b")[0]
+        over = base + [0, 0, cup.height + clearance] - offset
+        down = base + [0, 0, cup.nest_height + plan.release_above_nest] - offset
+        q_over = robot.solve_wrist_ik(over, quat, WRIST_SITE).q
+        q_down = robot.solve_wrist_ik(down, quat, WRIST_SITE).q
+        now = promp.mean_trajectory(np.array([z_now]))[0][:7]
+        arm = list(range(7))
+        vias = [ViaPoint(z_now, now, arm, std),
+                ViaPoint(phases["carry_end"], q_over, arm, std), ViaPoint(phases["lower"], q_over, arm, std),
+                ViaPoint(phases["lower_end"], q_down, arm, std), ViaPoint(phases["open"], q_down, arm, std)]
+        try:
+            return promp.condition_via(vias)
+        except ValueError:
+            return promp.condition_via(vias, within_std=False)
+    return replan
+
+
 def generalization_study(promp: ProMP, phases: dict[str, float], offsets: list[tuple[float, float]],
                          base_config, model_cache=None, progress=None, duration_s: float = 15.0) -> list[dict]:
     """Reproduce with cup A displaced by each offset: unconditioned mean vs conditioned ProMP."""
@@ -191,9 +218,10 @@ def generalization_study(promp: ProMP, phases: dict[str, float], offsets: list[t
         moved = _arm_postures(robot, _wrist_poses(robot, plan, geom), quat)
         cond = conditioned_promp(promp, phases, nominal, moved)
         row = {"dx_cm": round(100 * dx, 2), "dy_cm": round(100 * dy, 2)}
+        replan = {phases["carry"]: place_replanner(phases, plan, cfg.cup, plan.carry_clearance + 0.004)}
         for name, model in (("mean", promp), ("conditioned", cond)):
             robot.reset()
-            rep = reproduce(robot, model, duration_s)
+            rep = reproduce(robot, model, duration_s, replan=replan if name == "conditioned" else None)
             row[name] = rep.success
             row[name + "_lift_cm"] = round(100 * rep.lift_height, 2)
             if progress:
