@@ -54,7 +54,7 @@ _HIGH_LIMIT = (pd.ADC_MAX >> 8) + 1
 # Below this many back-to-back candidate frames the plain-Python check is faster than numpy's
 # per-call overhead (a 350 Hz stream arrives as bursts of a few frames).
 _BULK_MIN = 24
-_BULK_WINDOW = 64
+_BULK_WINDOW = 128
 # A text line from the device is short; longer runs of non-frame bytes are noise, kept bounded.
 _LINE_LIMIT = 512
 _SEQ_MOD = 1 << 16
@@ -174,6 +174,7 @@ class FrameDecoder:
         self._line = bytearray()
         self._line_bad = False
         self._last_seq: int | None = None
+        self._streak = 0  # valid frames in a row: the bulk check pays only on a clean stream
         self.stats = DecoderStats()
 
     def reset(self) -> None:
@@ -215,18 +216,20 @@ class FrameDecoder:
                     chunks.append(buf[pos:pos + FRAME_LENGTH])
                     pos += FRAME_LENGTH
                     nfr += 1
-                    # In step with the stream now: check the back-to-back frames that follow in
-                    # bulk (only here, so a damaged region is never bulk-checked byte by byte).
-                    # In windows that start at _BULK_WINDOW frames and double while the run
-                    # holds: on a damaged link a run ends early, and checking the whole rest of a
-                    # big buffer after every damaged frame would be quadratic.
+                    self._streak += 1
+                    # In step with a clean stream: check the back-to-back frames that follow in
+                    # bulk (only here, so a damaged region is never bulk-checked byte by byte; and
+                    # only after bulk_min good frames in a row, since on a damaged link short runs
+                    # are cheaper frame by frame). In windows that start at _BULK_WINDOW frames
+                    # and double while the run holds, so a run that ends early costs little.
                     frames_in_window = _BULK_WINDOW
-                    while n - pos >= FRAME_LENGTH * self._bulk_min:
+                    while self._streak >= self._bulk_min and n - pos >= FRAME_LENGTH * self._bulk_min:
                         window = min(n, pos + FRAME_LENGTH * frames_in_window)
                         good = self._bulk_run(buf, pos, window)
                         chunks.append(buf[pos:pos + good * FRAME_LENGTH])
                         pos += good * FRAME_LENGTH
                         nfr += good
+                        self._streak += good
                         if pos + FRAME_LENGTH <= window:
                             break  # the run ended inside the window: scan from here
                         frames_in_window *= 2
@@ -234,6 +237,7 @@ class FrameDecoder:
                     # Not a frame start: give up only this byte; a true frame may begin inside.
                     self.stats.rejected += 1
                     self.stats.noise_bytes += 1
+                    self._streak = 0
                     if self._line:
                         self._line_bad = True  # a text line never holds 0xA5
                     pos += 1
