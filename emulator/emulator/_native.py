@@ -62,6 +62,8 @@ _SIGNATURES = {
     "gs_join": (ctypes.c_int, [_P]),
     "gs_running": (ctypes.c_int, [_P]),
     "gs_host_bytes": (ctypes.c_uint64, [_P]),
+    "gs_port_opens": (ctypes.c_uint, [_P]),
+    "gs_wait_port_opens": (ctypes.c_int, [_P, ctypes.c_uint, ctypes.c_uint32]),
     "gs_profile": (ctypes.c_int, [_P, ctypes.c_int]),
     "gs_profile_take": (ctypes.c_uint32, [_P, _P, ctypes.c_uint32]),
     "gs_wait_host_bytes": (ctypes.c_int, [_P, ctypes.c_uint64, ctypes.c_uint32]),

@@ -40,6 +40,7 @@ class LockstepHost:
         from glove.protocol import FrameDecoder
         self.emu = emu
         self.ser = serial.Serial(emu.port, 115200, timeout=5.0)
+        emu.wait_port_open()
         self.dec = FrameDecoder()
         self.delivered = 0
 

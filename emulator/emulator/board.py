@@ -320,6 +320,19 @@ class Emulator:
         return bytes(buf[:length])
 
     @property
+    def port_opens(self) -> int:
+        """Times a host has opened the port (pty or TCP) since start."""
+        return int(self._lib.gs_port_opens(self.handle))
+
+    def wait_port_open(self, count: int | None = None, timeout_s: float = 2.0) -> None:
+        """Block until a host has opened the port (the `count`-th time in all; default: at least
+        once). The link notices an open on its own thread; a lock-step test that opens the port
+        and then advances waits here first, so the DTR reset comes at the next advance."""
+        want = max(1, self.port_opens) if count is None else int(count)
+        if self._lib.gs_wait_port_opens(self.handle, want, int(timeout_s * 1000)) != 0:
+            raise EmulatorError(f"no host opened {self.port} within {timeout_s:g} s")
+
+    @property
     def host_bytes(self) -> int:
         """Bytes the host has written to the port since start (taken in by the emulated bridge)."""
         return int(self._lib.gs_host_bytes(self.handle))

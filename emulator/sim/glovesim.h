@@ -106,6 +106,9 @@ int gs_running(gs_t *g);
 int gs_profile(gs_t *g, int on);
 uint32_t gs_profile_take(gs_t *g, uint32_t *out, uint32_t max);
 uint64_t gs_host_bytes(gs_t *g);
+/* Opens of the port the link has seen (the next gs_run applies the reset), and a wait for one. */
+unsigned gs_port_opens(gs_t *g);
+int gs_wait_port_opens(gs_t *g, unsigned count, uint32_t timeout_ms);
 int gs_wait_host_bytes(gs_t *g, uint64_t total, uint32_t timeout_ms);
 void gs_pace(gs_t *g, double speed);     /* >0: keep within speed x real time from now; 0: as fast as possible */
 uint64_t gs_cycle(gs_t *g);

@@ -772,6 +772,13 @@ uint32_t gs_profile_take(gs_t *g, uint32_t *out, uint32_t max)
 
 uint64_t gs_host_bytes(gs_t *g) { return atomic_load(&g->link.in.head); }
 
+unsigned gs_port_opens(gs_t *g) { return atomic_load(&g->link.open_events); }
+
+int gs_wait_port_opens(gs_t *g, unsigned count, uint32_t timeout_ms)
+{
+	return link_wait_opens(&g->link, count, timeout_ms);
+}
+
 int gs_wait_host_bytes(gs_t *g, uint64_t total, uint32_t timeout_ms)
 {
 	return link_wait_in(&g->link, total, timeout_ms);

@@ -156,7 +156,29 @@ static void host_opened(link_t *l)
 {
 	atomic_store(&l->open_wall_ns, link_wall_ns());
 	atomic_store(&l->host_open, 1);
+	pthread_mutex_lock(&l->in_lock);
 	atomic_fetch_add(&l->open_events, 1);
+	pthread_cond_broadcast(&l->in_cond);
+	pthread_mutex_unlock(&l->in_lock);
+}
+
+int link_wait_opens(link_t *l, unsigned count, uint32_t timeout_ms)
+{
+	struct timespec until;
+	clock_gettime(CLOCK_REALTIME, &until);
+	until.tv_sec += timeout_ms / 1000;
+	until.tv_nsec += (long)(timeout_ms % 1000) * 1000000L;
+	if (until.tv_nsec >= 1000000000L) {
+		until.tv_sec++;
+		until.tv_nsec -= 1000000000L;
+	}
+	pthread_mutex_lock(&l->in_lock);
+	int r = 0;
+	while (atomic_load(&l->open_events) < count && r == 0)
+		r = pthread_cond_timedwait(&l->in_cond, &l->in_lock, &until);
+	int ok = atomic_load(&l->open_events) >= count;
+	pthread_mutex_unlock(&l->in_lock);
+	return ok ? 0 : -1;
 }
 
 static void *link_thread(void *arg)

@@ -56,5 +56,7 @@ int link_in_get(link_t *l, uint8_t *b);      /* 1 if a host byte was taken */
 uint64_t link_wall_ns(void);
 /* Block until the host side has written `total` bytes since start (or timeout): 0 if it has. */
 int link_wait_in(link_t *l, uint64_t total, uint32_t timeout_ms);
+/* Block until the host side has been opened `count` times in all (or timeout): 0 if it has. */
+int link_wait_opens(link_t *l, unsigned count, uint32_t timeout_ms);
 
 #endif

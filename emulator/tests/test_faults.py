@@ -23,6 +23,7 @@ class Host:
     def __init__(self, emu):
         self.emu = emu
         self.ser = serial.Serial(emu.port, 115200, timeout=5.0)
+        emu.wait_port_open()        # the link has seen the open: the reset comes next advance
         self.dec = FrameDecoder()
         self.delivered = 0
         self.seq, self.t_us, self.readings, self.lines = [], [], [], []

@@ -23,18 +23,26 @@ US = 1e-6
 
 def _command_latencies(emu, client, n):
     """Send n motor commands; the time from each command's last byte (its '\n' complete in the
-    UART) to the PWM change it causes, seconds."""
+    UART) to the PWM change it causes, seconds. Checked on the trace, not with emu.pwm(): a
+    free-running simulation may be seconds ahead of the host by the time the host looks."""
+    from emulator.measure import pwm_timeline
     emu.start_trace([RX, PWM])
     rng = np.random.default_rng(3)
+    sent = []
     for _ in range(n):
         pwm = rng.integers(1, 256, size=5)
-        client.set_motors(pwm)          # returns on "OK M": the PWM is set by then
-        assert np.array_equal(emu.pwm(), pwm), (client.stats, emu.counters(), client.info)
+        client.set_motors(pwm)          # returns on "OK M"
+        sent.append(pwm)
     tr = emu.take_trace()
     emu.stop_trace()
     ends = rx_line_ends(tr)
-    changes = tr.of(PWM)["cycle"].astype(np.int64)
     assert len(ends) == n
+    t, duty = pwm_timeline(tr)
+    changes = tr.of(PWM)["cycle"].astype(np.int64)
+    for k, e in enumerate(ends):         # each command set exactly the duties it asked for
+        upto = ends[k + 1] if k + 1 < n else np.iinfo(np.int64).max
+        last = np.searchsorted(changes, upto) # events before the next command's end
+        assert np.array_equal(duty[last], sent[k]), (k, duty[last], sent[k])
     return np.array([(changes[changes >= e][0] - e) / emu.frequency for e in ends])
 
 
@@ -45,10 +53,12 @@ def test_motor_command_reaches_the_pwm(free_emu):
         # on until the test has looked at them
         client.set_timeout(10000)
         lat = _command_latencies(emu, client, 60)
+        emu.start_trace([PWM])
         client.set_motor(3, 77)
-        assert emu.pwm()[3] == 77
         client.stop()
-        assert not emu.pwm().any()
+        pwm = emu.take_trace().of(PWM)
+        assert (3, 77) in list(zip(pwm["ch"].tolist(), pwm["value"].tolist()))
+        assert pwm["value"][-1] == 0
     assert np.median(lat) <= 200 * US
     assert lat.min() > 10 * US   # it takes the firmware some time: the measurement is real
 
@@ -69,6 +79,7 @@ def _safety_errors_ms(emu, phases=16):
     timeout: how far after (or before) timeout_ms past the command's last byte the motors went
     off. Lock-step with a raw pyserial host: the same instants, the same answer, every run."""
     host = serial.Serial(emu.port, 115200, timeout=2.0)
+    emu.wait_port_open()
     try:
         emu.advance(100)                              # the open resets the MCU
         emu.start_trace([RX, PWM])
@@ -192,6 +203,7 @@ def test_watchdog_resets_a_stalled_firmware_and_the_banner_says_so(stall_elf):
     """The stall variant hangs its main loop 500 ms after a non-watchdog boot. Lock-step, with a
     raw pyserial host and the host decoder (GloveClient takes a silent port for an unplug)."""
     with Emulator(stall_elf) as emu, serial.Serial(emu.port, 115200, timeout=2.0) as host:
+        emu.wait_port_open()
         emu.start_trace([RESET])
         dec = FrameDecoder()
         emu.advance(1500)                        # open -> reset, 500 ms, stall, 250 ms watchdog
@@ -211,6 +223,7 @@ def test_watchdog_resets_a_stalled_firmware_and_the_banner_says_so(stall_elf):
 
 def _lockstep_host(emu):
     host = serial.Serial(emu.port, 115200, timeout=5.0)
+    emu.wait_port_open()
     dec = FrameDecoder()
     state = {"delivered": 0}
 
@@ -271,6 +284,7 @@ def test_host_that_stops_reading_loses_whole_frames_counted_exactly(emu):
     with Emulator(config=cfg) as emu:
         emu.start_trace([TX, FAULT, RESET])
         with serial.Serial(emu.port, 115200, timeout=2.0) as host:
+            emu.wait_port_open()
             dec = FrameDecoder()
             emu.advance(200)                       # reset on open, banner
             got = dec.feed(host.read(emu.counters().delivered))

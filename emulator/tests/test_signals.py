@@ -98,6 +98,7 @@ class LockstepHost:
     def __init__(self, emu):
         self.emu = emu
         self.ser = serial.Serial(emu.port, 115200, timeout=5.0)
+        emu.wait_port_open()
         self.dec = FrameDecoder()
         self.delivered = 0
 
