@@ -42,6 +42,8 @@ java-test: java-deps firmware emulator
 	      if (match(s, f[k] "=\"[0-9]+\"")) n[f[k]] += substr(s, RSTART + length(f[k]) + 2, RLENGTH - length(f[k]) - 3) } \
 	    END { printf "java client tests: %d run, %d skipped, %d failed\n", n["tests"], n["skipped"], n["failures"] + n["errors"] }' \
 	  $(CLIENTS_BUILD)/java/surefire-reports/TEST-*.xml
+	@grep -ho 'Assumption failed: [^]<]*' $(CLIENTS_BUILD)/java/surefire-reports/TEST-*.xml | sort -u | \
+	  sed 's/^Assumption failed: /java client: skipped: /' || true
 
 clients-bench:
 	@cd $(ROOT) && octave-cli --no-gui --quiet --no-init-file \
