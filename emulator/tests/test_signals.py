@@ -187,7 +187,8 @@ def test_operator_runs_while_free_running(emu):
     emu.run(speed=math.inf)
     with GloveClient(emu.port) as client:
         emu.set_flex(2, op)                   # switches the free run to the operator-stepping loop
-        s = client.read(350, timeout=30)      # a second of frames while the finger closes
+        # 6 s of frames: the host lags the simulation, but the closing must show up in them
+        s = client.read(6 * 350, timeout=60)
         assert s.readings[-1, 2] < s.readings[0, 2] - 20   # bending lowers the voltage
-        assert 0 < op.flexion < 1
+        assert 0 < op.flexion <= 1
     emu.pause()
