@@ -5,7 +5,7 @@
 #
 #   make octave-test   Octave client tests (clients/matlab/tests/run_all.m)
 #   make java-test     Java client: JUnit 5 tests, Maven offline (dependencies fetched once)
-#   make clients-bench the Octave decoder's CPU cost at 350 Hz, against a per-byte baseline
+#   make clients-bench the Octave and Java decoders' speed at 350 Hz, against per-byte baselines
 .PHONY: octave-test java-test java-deps clients-bench
 CLIENT_TESTS := octave-test java-test
 
@@ -45,6 +45,8 @@ java-test: java-deps firmware emulator
 	@grep -ho 'Assumption failed: [^]<]*' $(CLIENTS_BUILD)/java/surefire-reports/TEST-*.xml | sort -u | \
 	  sed 's/^Assumption failed: /java client: skipped: /' || true
 
-clients-bench:
+clients-bench: java-deps
 	@cd $(ROOT) && octave-cli --no-gui --quiet --no-init-file \
 	  --eval "addpath('clients/matlab/bench'); glove_bench" $(OCTAVE_QUIET_EXIT)
+	@set -o pipefail; $(MVN) -o test-compile 2>&1 | $(MVN_PLAIN)
+	@java -cp $(CLIENTS_BUILD)/java/classes:$(CLIENTS_BUILD)/java/test-classes org.glove.client.DecoderBench
