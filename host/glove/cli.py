@@ -75,8 +75,21 @@ def cmd_info(args) -> int:
     return EXIT_OK
 
 
+def _profile(name: str | None):
+    """The robot profile for --joints: the iCub mk3 hand (the one the repository's robot uses)."""
+    if name is None:
+        return None
+    from .robot.profile import MK3_LEFT_HAND  # pure data, no MuJoCo
+
+    return MK3_LEFT_HAND
+
+
 def cmd_stream(args) -> int:
     cal = Calibration.load(args.calibration) if args.calibration else None
+    if args.joints and cal is None:
+        _say("--joints needs a calibration (-c calib.json) to turn readings into flexion")
+        return EXIT_USAGE
+    profile = _profile("mk3") if args.joints else None
     bars = args.bars or (not args.values and sys.stdout.isatty())
     with _connect(args) as c:
         sub = c.subscribe()
@@ -87,6 +100,8 @@ def cmd_stream(args) -> int:
             cols = "seq t_us " + " ".join(f"r{i}" for i in range(c.info.channels))
             if cal:
                 cols += " " + " ".join(f"f{i}" for i in range(c.info.channels))
+            if profile:
+                cols += " " + " ".join(profile.names)
             print(cols)
         try:
             while deadline is None or time.monotonic() < deadline:
@@ -101,15 +116,22 @@ def cmd_stream(args) -> int:
                     st = c.stats
                     head = (f"{c.port}  {rate:6.1f} samples/s  lost {st.lost}  t={last.t:9.3f} s"
                             + ("" if c.connected else "  (disconnected: waiting)"))
-                    live.draw([head] + finger_bars(last.readings, f, width()))
+                    rows = [head] + finger_bars(last.readings, f, width())
+                    if profile:
+                        q = np.degrees(profile.joint_angles(f))
+                        rows += [f"{'':>7} {n:<36} {v:7.1f} deg" for n, v in zip(profile.names, q)]
+                    live.draw(rows)
                     time.sleep(0.05)  # redraw at ~20 Hz; the reader thread keeps every sample
                 else:
                     lines = []
                     flex = cal.flexion(block.readings) if cal and len(block) else None
+                    q = profile.joint_angles(flex) if profile is not None and flex is not None else None
                     for i in range(len(block)):
                         row = f"{block.seq[i]} {block.t_us[i]} " + " ".join(map(str, block.readings[i].tolist()))
                         if flex is not None:
                             row += " " + " ".join(f"{v:.3f}" for v in flex[i])
+                        if q is not None:
+                            row += " " + " ".join(f"{v:.4f}" for v in q[i])
                         lines.append(row)
                     if lines:
                         print("\n".join(lines), flush=True)
@@ -329,6 +351,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--bars", action="store_true", help="bars even when stdout is not a terminal")
     sp.add_argument("--values", action="store_true", help="one line per sample: seq t_us r0..r4 [f0..f4]")
     sp.add_argument("-c", "--calibration", help="calibration JSON: also show flexion 0..1")
+    sp.add_argument("-j", "--joints", action="store_true",
+                    help="also show the iCub mk3 hand joint angles (needs -c; values mode: radians)")
     sp.add_argument("-t", "--seconds", type=_positive, help="stop after this long (default: Ctrl-C)")
 
     sp = add("calibrate", cmd_calibrate, "record each finger's range (flex, then hold open) and save it as JSON")

@@ -147,3 +147,23 @@ def test_plot(capsys, tmp_path):
     png = tmp_path / "p.png"
     assert f"wrote {png}" in capsys.readouterr().out
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+
+
+def test_stream_joint_angles(fake_glove, capsys, tmp_path):
+    from glove.calibration import Calibration
+    from glove.robot.profile import MK3_LEFT_HAND
+
+    g = fake_glove()
+    cal = tmp_path / "cal.json"
+    Calibration(np.array([1000.0] * 5), np.array([0.0] * 5)).save(cal)
+    assert main(["stream", "--joints", "-t", "0.2", "-p", g.path]) == 2
+    assert "needs a calibration" in capsys.readouterr().err
+    assert main(["stream", "--values", "-c", str(cal), "-j", "-t", "0.3", "-p", g.path]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    header = lines[0].split()
+    assert header[12:] == MK3_LEFT_HAND.names
+    row = np.array([float(v) for v in lines[5].split()])
+    readings = row[2:7]
+    flex = np.clip((readings - 1000) / -1000, 0, 1)
+    assert np.allclose(row[7:12], flex, atol=1e-3)
+    assert np.allclose(row[12:], MK3_LEFT_HAND.joint_angles(flex), atol=1e-3)

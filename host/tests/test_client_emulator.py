@@ -90,13 +90,13 @@ def test_keep_alive_holds_the_motors_past_the_safety_timeout(emu):
         # free-running simulation can catch up on lost wall time in a burst.
         with c.keep_alive(period_s=0.05) as fb:
             fb.set([0, 0, 120, 0, 0])
-            c.read(350, timeout=5)  # one second of device time: 4x the safety timeout
+            c.subscribe().read(350, timeout=5)  # one second of device time from now: 4x the timeout
             assert emu.pwm().tolist() == [0, 0, 120, 0, 0]
             assert c.status().safety_trips == trips0
         assert emu.pwm().tolist() == [0] * 5
         # Without the helper the firmware's safety timeout switches them off by itself.
         c.set_motors([0, 90, 0, 0, 0])
-        c.read(175, timeout=5)  # 0.5 s
+        c.subscribe().read(175, timeout=5)  # the next 0.5 s of device time
         assert emu.pwm().tolist() == [0] * 5
         assert c.status().safety_trips == trips0 + 1
 
@@ -104,12 +104,13 @@ def test_keep_alive_holds_the_motors_past_the_safety_timeout(emu):
 def test_garbage_on_the_line(emu):
     with GloveClient(emu.port, CFG) as c:
         c.read(50, timeout=5)
+        sub = c.subscribe()
         base = emu.counters().tx_bytes + 3000
         emu.faults.insert(base, b"\xa5\x00garbage\xa5\xff\n")
         emu.faults.flip(base + 1900, mask=0x10)
         emu.faults.drop(base + 3800, count=3)
         emu.faults.insert(base + 5700, bytes(range(256)))
-        block = c.read(350 * 3, timeout=10)
+        block = sub.read(350 * 3, timeout=10)
         assert len(block) == 350 * 3
         tr = block.readings.astype(int)
         assert np.all(np.abs(tr - EXPECT) <= 2), "a damaged frame was taken for a sample"
