@@ -177,11 +177,11 @@ class Emulator:
 
     def advance(self, ms: float) -> None:
         """Lock-step: run exactly `ms` simulated milliseconds (to the cycle), then return."""
-        if self._running.is_set():
-            raise EmulatorError("the emulator is free-running: pause() it before advance()")
         self.advance_cycles(self.cycles(ms / 1000.0))
 
     def advance_cycles(self, n: int) -> None:
+        if self._running.is_set():
+            raise EmulatorError("the emulator is free-running: pause() it before advance()")
         with self._lock:
             end = self.cycle + int(n)
             self._step_until(end)

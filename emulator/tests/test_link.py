@@ -64,7 +64,8 @@ def test_motor_command_reaches_the_pwm(free_emu):
 
 
 @pytest.mark.xfail(reason="firmware: a command whose last byte arrives while the main loop encodes "
-                          "a frame waits for it (measured up to ~290 us); see the emulator report",
+                          "a frame waits for it (median 174 us, worst ~290-310 us, 3-6 % over "
+                          "200 us); see the emulator report",
                    strict=False)
 def test_motor_command_to_pwm_at_most_200_us_always(free_emu):
     emu = free_emu
@@ -111,7 +112,8 @@ def test_safety_timeout_switches_motors_off(emu):
 
 
 @pytest.mark.xfail(reason="firmware: the timeout is counted in millis() (1.024 ms ticks, truncated), "
-                          "so it can trip up to ~1.2 ms early; see the emulator report", strict=False)
+                          "so it can trip about 1 ms early (seen -1.06 ms); see the emulator report",
+                   strict=False)
 def test_safety_timeout_within_1_ms(emu):
     err = _safety_errors_ms(emu)
     assert np.all(np.abs(err) <= 1.0), err
