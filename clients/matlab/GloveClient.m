@@ -401,7 +401,7 @@ classdef GloveClient < handle
             obj.Info = msg.fields;
             return;
           end
-          if isempty(obj.Expected)
+          if isempty(obj.Expected) || ~strcmp(obj.Expected{1}.letter, 'I')
             % An INFO nobody asked for is the banner's, whose BOOT line was damaged (bytes of a
             % frame cut by the reset ran into it): the device restarted all the same.
             obj.restarted(struct());

@@ -69,8 +69,9 @@ public final class GloveClient implements AutoCloseable {
     private final BlockingQueue<Protocol.Message> replies = new LinkedBlockingQueue<>();
     private final BlockingQueue<Protocol.Message> banner = new LinkedBlockingQueue<>();
     private final Object writeLock = new Object();
-    /** Replies in flight, oldest first: true when a caller waits for it, false for keep-alives. */
-    private final Deque<Boolean> expected = new ArrayDeque<>();
+    /** Replies in flight, oldest first: the command letter, upper case for a caller who waits for
+     *  the reply, lower case for a keep-alive nobody waits for. */
+    private final Deque<Character> expected = new ArrayDeque<>();
     private final Object motorLock = new Object();
 
     private volatile boolean running = true;
@@ -325,8 +326,9 @@ public final class GloveClient implements AutoCloseable {
     }
 
     private void send(String line, boolean wanted) throws IOException {
+        char letter = Character.toUpperCase(line.charAt(0));
         synchronized (expected) {
-            expected.addLast(wanted);
+            expected.addLast(wanted ? letter : Character.toLowerCase(letter));
         }
         link.write(line.getBytes(StandardCharsets.US_ASCII));
     }
@@ -382,7 +384,7 @@ public final class GloveClient implements AutoCloseable {
             banner.add(m);
             return;
         }
-        if (m.kind.equals("INFO") && expectedIsEmpty()) {
+        if (m.kind.equals("INFO") && !infoExpected()) {
             // An INFO nobody asked for is the banner's, whose BOOT line was damaged (bytes of a
             // frame cut by the reset ran into it): the device restarted all the same.
             restarted(Collections.emptyMap());
@@ -393,24 +395,26 @@ public final class GloveClient implements AutoCloseable {
         }
         infoAfterBoot = false;
         boolean reply = m.kind.equals("OK") || m.kind.equals("ERR") || m.kind.equals("INFO") || m.kind.equals("STATUS");
-        Boolean wanted = null;
+        Character pending = null;
         if (reply) {
             synchronized (expected) {
-                wanted = expected.pollFirst();
+                pending = expected.pollFirst();
             }
         }
-        if (wanted == null) {
+        if (pending == null) {
             notifyLine(line);
-        } else if (wanted) {
+        } else if (Character.isUpperCase(pending)) {
             replies.add(m);
         } else if (m.isError()) {
             notifyLine(line);         // a refused keep-alive: let the listeners see it
         }
     }
 
-    private boolean expectedIsEmpty() {
+    /** Whether the oldest reply in flight is the answer to an I command. */
+    private boolean infoExpected() {
         synchronized (expected) {
-            return expected.isEmpty();
+            Character first = expected.peekFirst();
+            return first != null && first == 'I';
         }
     }
 

@@ -274,6 +274,35 @@ class GloveClientTest {
     }
 
     @Test
+    void bannerInfoAfterADamagedBootIsARestartEvenWithAReplyInFlight() throws Exception {
+        ScriptedLink link = new ScriptedLink();
+        GloveClient g = openWithBanner(link);
+        link.autoReply = false;
+        java.util.concurrent.CompletableFuture<Protocol.Message> status =
+                java.util.concurrent.CompletableFuture.supplyAsync(() -> {
+                    try {
+                        return g.status();
+                    } catch (IOException e) {
+                        throw new java.util.concurrent.CompletionException(e);
+                    }
+                });
+        assertEquals("Q", link.sent.poll(2, TimeUnit.SECONDS), "Q sent, its reply in flight");
+        link.push(frame(700, 700 * 2857L, 1, 1, 1, 1, 1));
+        // A reset cut a frame, whose bytes ran into BOOT (noise now); INFO follows intact.
+        link.push(new byte[] {(byte) 0xA5, 7, 0, 1, 2, 3});
+        link.push("BOOT glove fw=1.0.0 proto=1 reset=WATCHDOG\n" + INFO);
+        link.push(frame(0, 0, 2, 2, 2, 2, 2));
+        assertEquals(700, g.nextSample(2, TimeUnit.SECONDS).seq);
+        assertEquals(0, g.nextSample(2, TimeUnit.SECONDS).seq);
+        assertEquals(1, g.resets(), "the INFO was taken as the banner, not as the reply to Q");
+        assertTrue(g.boot().isEmpty(), "the damaged BOOT line is not read: " + g.boot());
+        assertEquals(0, g.lost());
+        java.util.concurrent.ExecutionException e = assertThrows(java.util.concurrent.ExecutionException.class,
+                () -> status.get(2, TimeUnit.SECONDS));
+        assertTrue(e.getCause().getMessage().contains("no reply to Q"), e.getCause().getMessage());
+    }
+
+    @Test
     void unpluggedPortFailsCommandsClearly() throws Exception {
         ScriptedLink link = new ScriptedLink();
         GloveClient g = openWithBanner(link);
