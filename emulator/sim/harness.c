@@ -74,6 +74,7 @@ struct gs {
 
 	gs_counters_t cnt;
 	uint32_t rx_index;
+	int rx_pumping;      /* the rx_pump cycle timer is scheduled */
 
 	byte_fault_t faults[MAX_BYTE_FAULTS];
 	int nfaults, fnext;
@@ -360,19 +361,31 @@ static void on_uart_out(struct avr_irq_t *irq, uint32_t value, void *param)
 }
 
 /* Host bytes enter the receiver one byte time apart, as on the wire; RXC follows a byte time
- * after the start bit. */
+ * after the start bit. The pump stops when the host has nothing more and is restarted at the
+ * next millisecond boundary of gs_run once it has (like the USB bridge, which gets host data once
+ * per 1 ms USB frame): an idle pump would wake the sleeping core 11 700 times a second. */
 static avr_cycle_count_t rx_pump(avr_t *avr, avr_cycle_count_t when, void *param)
 {
 	(void)avr;
 	gs_t *g = param;
 	uint32_t cpb = g->uart ? g->uart->cycles_per_byte : 1600;
 	uint8_t b;
-	if (link_in_get(&g->link, &b)) {
-		avr_raise_irq(g->uart_irq + UART_IRQ_INPUT, b);
-		trace(g, GS_EV_RX, 0, b, g->rx_index++, when + cpb);
-		g->cnt.rx_bytes++;
+	if (!link_in_get(&g->link, &b)) {
+		g->rx_pumping = 0;
+		return 0;
 	}
+	avr_raise_irq(g->uart_irq + UART_IRQ_INPUT, b);
+	trace(g, GS_EV_RX, 0, b, g->rx_index++, when + cpb);
+	g->cnt.rx_bytes++;
 	return when + cpb;
+}
+
+static void rx_pump_start(gs_t *g)
+{
+	if (g->rx_pumping || !link_in_pending(&g->link))
+		return;
+	g->rx_pumping = 1;
+	avr_cycle_timer_register(g->avr, 1, rx_pump, g);
 }
 
 /* ---------------------------------------------------------------- ADC */
@@ -430,7 +443,8 @@ static void after_reset(gs_t *g)
 	 * no INTn, and that polling cost two thirds of all time. Every reset turns it back on. */
 	for (int i = 0; i < EXTINT_COUNT; i++)
 		avr_extint_set_strict_lvl_trig(avr, (uint8_t)i, 0);
-	avr_cycle_timer_register(avr, 1, rx_pump, g);
+	g->rx_pumping = 0; /* the reset cancelled it */
+	rx_pump_start(g);
 	pwm_update(g);
 	trace(g, GS_EV_RESET, 0, avr->data[REG_MCUSR], 0, avr->cycle);
 }
@@ -672,6 +686,7 @@ int gs_run(gs_t *g, uint64_t cycles)
 		}
 		uint64_t end = avr->cycle + chunk < target ? avr->cycle + chunk : target;
 		avr_cycle_timer_register(avr, end - avr->cycle, slice_end, g);
+		rx_pump_start(g);
 		while (avr->cycle < end) {
 			int state = avr_run(avr);
 			if (g->reset_seen)

@@ -64,6 +64,12 @@ void link_kick(link_t *l)
 	(void)n;
 }
 
+int link_in_pending(link_t *l)
+{
+	return atomic_load_explicit(&l->in.head, memory_order_acquire) !=
+	       atomic_load_explicit(&l->in.tail, memory_order_relaxed);
+}
+
 int link_in_get(link_t *l, uint8_t *b)
 {
 	size_t t = atomic_load_explicit(&l->in.tail, memory_order_relaxed);

@@ -52,6 +52,7 @@ size_t link_out_space(link_t *l);
 void link_out_put(link_t *l, uint8_t b);     /* caller checked link_out_space() > 0 */
 void link_kick(link_t *l);                   /* wake the I/O thread if bytes wait */
 int link_in_get(link_t *l, uint8_t *b);      /* 1 if a host byte was taken */
+int link_in_pending(link_t *l);              /* 1 if host bytes wait */
 
 uint64_t link_wall_ns(void);
 /* Block until the host side has written `total` bytes since start (or timeout): 0 if it has. */
