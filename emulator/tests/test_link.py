@@ -112,7 +112,7 @@ def test_safety_timeout_switches_motors_off(emu):
 
 
 @pytest.mark.xfail(reason="firmware: the timeout is counted in millis() (1.024 ms ticks, truncated), "
-                          "so it can trip about 1 ms early (seen -1.06 ms); see the emulator report",
+                          "so it can trip about 1 ms early (seen -1.10 ms); see the emulator report",
                    strict=False)
 def test_safety_timeout_within_1_ms(emu):
     err = _safety_errors_ms(emu)
