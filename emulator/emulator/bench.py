@@ -84,13 +84,19 @@ def bench_speed(seconds: float) -> None:
         busy = 1 - (c1.sleep_cycles - c0.sleep_cycles) / (c1.cycle - c0.cycle)
         return seconds / wall, seconds / cpu, busy
 
-    base, base_cpu, _ = lockstep({"GLOVESIM_SIMAVR_RUN": "1"})
-    fast, fast_cpu, busy = lockstep(None)
+    # alternate the two, best of three each: the machine is shared and its load comes and goes
+    runs = {"base": [], "fast": []}
+    for _ in range(3):
+        runs["base"].append(lockstep({"GLOVESIM_SIMAVR_RUN": "1"}))
+        runs["fast"].append(lockstep(None))
+    base, base_cpu = max(r[0] for r in runs["base"]), max(r[1] for r in runs["base"])
+    fast, fast_cpu = max(r[0] for r in runs["fast"]), max(r[1] for r in runs["fast"])
+    busy = runs["fast"][0][2]
     # per CPU second too: the machine is shared, and wall-time speed follows its load
     line("lock-step, simavr's own run loop (baseline)", f"{base:6.1f} x real time",
-         f"{base_cpu:.1f} x per CPU second")
+         f"{base_cpu:.1f} x per CPU second (best of 3)")
     line("lock-step, harness run loop", f"{fast:6.1f} x real time",
-         f"{fast_cpu:.1f} x per CPU second; {fast / base:.2f}x the baseline")
+         f"{fast_cpu:.1f} x per CPU second; {fast_cpu / base_cpu:.2f}x the baseline")
     line("firmware CPU load (awake cycles)", f"{100 * busy:6.1f} %")
 
     from glove.client import GloveClient
@@ -301,7 +307,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     seconds = 10.0 if args.quick else 60.0
     t0 = time.perf_counter()
-    bench_speed(5.0 if args.quick else 20.0)
+    bench_speed(3.0 if args.quick else 8.0)
     bench_stream(seconds)
     bench_latency()
     bench_safety()
