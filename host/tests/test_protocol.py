@@ -314,3 +314,11 @@ def test_banner_after_a_printable_fragment_restarts_seq():
                    + protocol.encode_frame(0, 0, [0] * 5))
     assert out.lines == ["BOOT glove fw=1.0.0 proto=1 reset=WATCHDOG"]
     assert out.lost == 0
+
+
+def test_err_replies_of_the_vectors_parse_into_command_errors():
+    errs = [r for v in VECTORS["commands"] for r in v["replies"] if r.startswith("ERR")]
+    assert len(errs) > 10
+    for reply in errs:
+        e = protocol.CommandError("x", reply)
+        assert pd.ERRORS[e.name] == e.code and protocol.ERROR_NAMES[e.code] == e.name

@@ -186,3 +186,22 @@ def test_unplug_mid_recording_keeps_both_sides(fake_glove, tmp_path):
         assert len(part) >= 100
         assert np.array_equal(part.readings, g.readings_for(part.seq.astype(np.int64)))
     assert rec.meta["lost_frames"] == 0
+
+
+def test_mat_export_loads_in_octave(tmp_path):
+    """What a Matlab user gets, checked with a real reader (Octave) when one is installed."""
+    import shutil
+
+    octave = shutil.which("octave-cli")
+    if octave is None:
+        pytest.skip("octave-cli not installed")
+    with Recorder(tmp_path / "r", calibration=CAL, metadata={"task": "octave"}) as rec:
+        rec.add(samples(0, 40))
+        rec.add_stream("joints", np.arange(4) * 0.5, np.arange(8.0).reshape(4, 2), columns=["a", "b"])
+    mat = Recording.load(tmp_path / "r").to_mat()
+    script = (f"s = load('{mat}'); m = jsondecode(s.meta_json); "
+              "printf('%d %d %s|%d|%s|%g|%g\\n', size(s.readings), class(s.readings), m.samples, m.user.task, "
+              "s.joints.values(4, 2), s.t(2));")
+    r = subprocess.run([octave, "--no-gui", "--eval", script], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == f"40 5 uint16|40|octave|7|{2857e-6:g}"
