@@ -242,7 +242,7 @@ def run(cfg: DemoConfig) -> DemoResult:
         via_phases = {"approach_start": phase["approach"], "approach": phase["descend"], "grasp": phase["close"],
                       "grasp_end": phase["grasp_end"], "lifted": phase["settle"], "carry": phase["carry"],
                       "carry_end": phase["correct"], "lower": phase["lower"], "lower_end": phase["rest"],
-                      "open": phase["open"]}
+                      "open": phase["open"], "withdraw": phase["withdraw"]}
         n_gen = 2 * cfg.positions
         n_fb = 2 * cfg.feedback_trials if emulated else 0
         prog.begin("studies: force feedback, generalization, gains", n_fb + n_gen + 2)

@@ -14,8 +14,11 @@
    impulse of the squeeze above it (N s) and the time spent above it.
 
 2. Generalization. Cup A is moved (a ring of positions at `radius`); the reproduction either tracks
-   the unconditioned ProMP mean, or the ProMP conditioned on the arm posture that puts the hand at
-   the new grasp point (via points at the approach, the grasp and the lift).
+   the unconditioned ProMP mean, or the ProMP conditioned on the new grasp point: the demonstrated
+   reach shifted in task space by the cup's displacement, turned into arm via points by IK seeded
+   at the mean's own posture, the hand pinned to its demonstrated grip. Once the cup is lifted the
+   remaining movement is conditioned again on where the cup sits in the hand, so that it comes down
+   into cup B (the demonstrator did the same by eye).
 
 3. Gains. The same reproduction with the controllers' own fixed gains, and with variance-aware
    gains from the ProMP: tracking error and contact forces.
@@ -30,6 +33,8 @@ import numpy as np
 from glove.calibration import Calibration
 from glove.promp import ProMP, ViaPoint
 from glove.robot.backend import MujocoBackend
+from glove.robot.ik import ArmIK, IkConfig
+from glove.robot.joints import ARM_JOINTS
 from glove.robot.profile import LEARNED_JOINTS
 from glove.robot.scene import WRIST_SITE
 from glove.robot.task import StackPlan
@@ -125,105 +130,94 @@ def ring_offsets(n: int, radius: float) -> list[tuple[float, float]]:
     return [(float(radius * np.cos(x)), float(radius * np.sin(x))) for x in a]
 
 
-def _wrist_poses(robot: MujocoBackend, plan: StackPlan, operator_geometry) -> dict[str, np.ndarray]:
-    """The wrist positions a demonstrator aims at for the cup where it stands in this scene."""
-    cup = robot.config.cup
-    rim = robot.object_pose("cup_a")[0] + [0, 0, cup.height]
-    lift = cup.height + plan.carry_clearance + 0.004   # the demonstrators' mean clearance
-    grasp = operator_geometry.wrist_for(rim)
-    return {"approach": operator_geometry.wrist_for(rim + [0, 0, plan.approach_height]),
-            "grasp": grasp, "lifted": grasp + [0, 0, lift]}
+def _ramp(z: np.ndarray, keys: list[tuple[float, float]]) -> np.ndarray:
+    """Piecewise-linear weight through (phase, weight) keys."""
+    return np.interp(z, [k for k, _ in keys], [w for _, w in keys])
 
 
-def _arm_postures(robot: MujocoBackend, poses: dict[str, np.ndarray], quat: np.ndarray) -> dict[str, np.ndarray]:
-    out = {}
-    for name in ("approach", "grasp", "lifted"):   # in the order the arm gets there (IK warm starts)
-        out[name] = robot.solve_wrist_ik(poses[name], quat, WRIST_SITE).q
-    return out
-
-
-def conditioned_promp(promp: ProMP, phases: dict[str, float], nominal: dict[str, np.ndarray],
-                      moved: dict[str, np.ndarray], std: float = 1e-3, spacing: float = 0.035) -> ProMP:
-    """The ProMP conditioned on reaching the moved cup: arm via points along the reach.
-
-    The demonstrated reach is shifted by the change in arm posture that the IK gives for the moved
-    grasp (moved - nominal, so any bias of the IK against the demonstrations cancels): the shift
-    grows from nothing at the start of the approach to its full value over the cup, stays through
-    the descent, the grasp and the lift, and fades out over the carry (cup B has not moved). Via
-    points every `spacing` of phase on that stretch pin the arm joints; the hand joints are left to
-    the ProMP's correlations. `phases` maps approach_start, approach, grasp, grasp_end, lifted and
-    carry_end to phases.
-    """
-    d_app = moved["approach"] - nominal["approach"]
-    d_grasp = moved["grasp"] - nominal["grasp"]
-    d_lift = moved["lifted"] - nominal["lifted"]
-    keys = [(phases["approach_start"], np.zeros(7)), (phases["approach"], d_app), (phases["grasp"], d_grasp),
-            (phases["grasp_end"], d_grasp), (phases["lifted"], d_lift), (phases["carry_end"], np.zeros(7))]
-    kz = np.array([k for k, _ in keys])
-    kd = np.array([d for _, d in keys])
-    z = np.arange(kz[0] + spacing, kz[-1], spacing)
+def shifted_vias(promp: ProMP, ik: ArmIK, z: np.ndarray, shift: np.ndarray, std: float) -> list[ViaPoint]:
+    """Via points for the arm joints that move the wrist of the ProMP mean by shift[i] (3,) at
+    phase z[i], orientation unchanged: IK seeded at (and pulled towards) the mean's own posture, so
+    the arm changes as little as it must and keeps the demonstrated shape. The hand joints are
+    pinned to the mean."""
     mean = promp.mean_trajectory(z)
     vias = []
-    for zi, m in zip(z, mean):
-        delta = np.array([np.interp(zi, kz, kd[:, j]) for j in range(7)])
-        vias.append(ViaPoint(float(zi), m[:7] + delta, list(range(7)), std))
+    for zi, m, d in zip(z, mean, shift):
+        q = m[:7]
+        pos, quat = ik.forward(q)
+        ik.rest = q
+        sol = ik.solve(pos + d, quat, q)
+        # the hand keeps its demonstrated grip: with few demonstrations the arm and the fingers are
+        # correlated in the ProMP, and an unpinned hand would open as the arm is pulled aside
+        vias.append(ViaPoint(float(zi), np.concatenate([sol.q, m[7:]]), list(range(len(m))), std))
+    return vias
+
+
+def _condition(promp: ProMP, vias: list[ViaPoint]) -> ProMP:
     try:
         return promp.condition_via(vias)
     except ValueError:   # the basis cannot bend that sharply within std: take the plain update
         return promp.condition_via(vias, within_std=False)
 
 
-def place_replanner(phases: dict[str, float], plan: StackPlan, cup, clearance: float,
-                    std: float = 1e-3) -> Callable:
+def conditioned_promp(promp: ProMP, phases: dict[str, float], ik: ArmIK, displacement: np.ndarray,
+                      std: float = 1e-3, spacing: float = 0.035) -> ProMP:
+    """The ProMP conditioned on reaching a cup that moved by `displacement` (3,) m.
+
+    The demonstrated reach is shifted in task space: by nothing at the start of the approach,
+    growing to the full displacement over the cup, kept through the descent, the grasp and the
+    lift, fading out over the carry (cup B has not moved). Via points every `spacing` of phase on
+    that stretch pin the arm joints (IK of the shifted wrist); the hand joints follow the ProMP's
+    correlations. `phases` maps approach_start, approach, lifted and carry_end to phases.
+    """
+    keys = [(phases["approach_start"], 0.0), (phases["approach"], 1.0), (phases["lifted"], 1.0),
+            (phases["carry_end"], 0.0)]
+    z = np.arange(keys[0][0] + spacing, keys[-1][0], spacing)
+    w = _ramp(z, keys)
+    return _condition(promp, shifted_vias(promp, ik, z, w[:, None] * np.asarray(displacement, float), std))
+
+
+def place_replanner(phases: dict[str, float], cup, ik: ArmIK, std: float = 1e-3, spacing: float = 0.035,
+                    release_above_nest: float = StackPlan().release_above_nest) -> Callable:
     """A reproduce() replan hook: once the cup is lifted, look where it sits in the hand and condition
-    the rest of the ProMP on arm postures that put it over cup B and then down into it (what the
-    demonstrator did by eye). The current reference stays as it is, so the arm does not jump."""
-    quat = np.asarray(plan.palm_quat, float)
+    the rest of the ProMP so that the cup comes down into cup B (what the demonstrator did by eye).
+
+    The mean's wrist at the release is where the demonstrations let go; the cup would end up there
+    plus its offset in the hand now, and the shift is what moves it onto cup B. It grows from
+    nothing now to full at the end of the carry and stays until the hand has opened."""
 
     def replan(robot, promp: ProMP, z_now: float) -> ProMP:
         offset = robot.object_pose("cup_a")[0] - robot.site_pose(WRIST_SITE)[0]
-        base = robot.object_pose("cup_b")[0]
-        over = base + [0, 0, cup.height + clearance] - offset
-        down = base + [0, 0, cup.nest_height + plan.release_above_nest] - offset
-        q_over = robot.solve_wrist_ik(over, quat, WRIST_SITE).q
-        q_down = robot.solve_wrist_ik(down, quat, WRIST_SITE).q
-        now = promp.mean_trajectory(np.array([z_now]))[0][:7]
-        arm = list(range(7))
-        vias = [ViaPoint(z_now, now, arm, std),
-                ViaPoint(phases["carry_end"], q_over, arm, std), ViaPoint(phases["lower"], q_over, arm, std),
-                ViaPoint(phases["lower_end"], q_down, arm, std), ViaPoint(phases["open"], q_down, arm, std)]
-        try:
-            return promp.condition_via(vias)
-        except ValueError:
-            return promp.condition_via(vias, within_std=False)
+        goal = robot.object_pose("cup_b")[0] + [0, 0, cup.nest_height + release_above_nest]
+        wrist_release = ik.forward(promp.mean_trajectory(np.array([phases["lower_end"]]))[0][:7])[0]
+        d = goal - (wrist_release + offset)
+        keys = [(z_now, 0.0), (phases["carry_end"], 1.0), (phases["withdraw"], 1.0)]
+        z = np.arange(z_now + spacing, phases["withdraw"] + 1e-9, spacing)
+        w = _ramp(z, keys)
+        now = promp.mean_trajectory(np.array([z_now]))[0]
+        vias = [ViaPoint(z_now, now, list(range(len(now))), std)]
+        return _condition(promp, vias + shifted_vias(promp, ik, z, w[:, None] * d, std))
     return replan
 
 
 def generalization_study(promp: ProMP, phases: dict[str, float], offsets: list[tuple[float, float]],
-                         base_config, model_cache=None, progress=None, duration_s: float = 15.0) -> list[dict]:
-    """Reproduce with cup A displaced by each offset: unconditioned mean vs conditioned ProMP."""
-    from .operator import _ScriptedGeometry
-
-    plan = StackPlan()
-    quat = np.asarray(plan.palm_quat, float)
-    nominal_robot = MujocoBackend(base_config)
-    nominal = _arm_postures(nominal_robot, _wrist_poses(nominal_robot, plan, _ScriptedGeometry(nominal_robot, plan,
-                                                                                              base_config.cup)), quat)
+                         base_config, progress=None, duration_s: float = 15.0) -> list[dict]:
+    """Reproduce with cup A displaced by each offset: unconditioned mean vs conditioned ProMP
+    (conditioned on the new grasp point, and re-conditioned on the place once the cup is held)."""
     rows = []
     for dx, dy in offsets:
         x, y = base_config.cup_a_xy
         cfg = replace(base_config, cup_a_xy=(x + dx, y + dy))
         robot = MujocoBackend(cfg)
-        geom = _ScriptedGeometry(robot, plan, cfg.cup)
-        moved = _arm_postures(robot, _wrist_poses(robot, plan, geom), quat)
-        cond = conditioned_promp(promp, phases, nominal, moved)
+        ik = ArmIK(robot.model, WRIST_SITE, ARM_JOINTS, IkConfig())
+        cond = conditioned_promp(promp, phases, ik, np.array([dx, dy, 0.0]))
+        replan = {phases["carry"]: place_replanner(phases, cfg.cup, ik)}
         row = {"dx_cm": round(100 * dx, 2), "dy_cm": round(100 * dy, 2)}
-        replan = {phases["carry"]: place_replanner(phases, plan, cfg.cup, plan.carry_clearance + 0.004)}
         for name, model in (("mean", promp), ("conditioned", cond)):
             robot.reset()
             rep = reproduce(robot, model, duration_s, replan=replan if name == "conditioned" else None)
-            row[name] = rep.success
-            row[name + "_lift_cm"] = round(100 * rep.lift_height, 2)
+            row[name] = bool(rep.success)
+            row[name + "_lift_cm"] = round(100 * float(rep.lift_height), 2)
             if progress:
                 progress()
         rows.append(row)
