@@ -802,18 +802,22 @@ class FeedbackKeepAlive:
 
     def _run(self) -> None:
         last_sent: np.ndarray | None = None
+        sent_at = 0.0
         while not self._stop.is_set():
-            changed = self._wake.wait(self.period_s)
+            woken = self._wake.wait(self.period_s)
             self._wake.clear()
             if self._stop.is_set():
                 return
             pwm = self.pwm
-            if not changed and not pwm.any() and (last_sent is None or not last_sent.any()):
+            if not pwm.any() and (last_sent is None or not last_sent.any()):
                 continue  # motors are off and meant to be: nothing to keep alive
+            same = last_sent is not None and np.array_equal(pwm, last_sent)
+            if woken and same and time.monotonic() - sent_at < self.period_s:
+                continue  # set() again with the same values (a control loop): not due yet
             try:
                 self.client.set_motors(pwm)
                 self.sent += 1
-                last_sent = pwm
+                last_sent, sent_at = pwm, time.monotonic()
                 self.last_error = None
             except GloveError as e:  # unplugged or a bad reply: try again next period
                 self.last_error = e

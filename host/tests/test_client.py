@@ -127,6 +127,23 @@ def test_keep_alive_resends_within_the_timeout(fake_glove):
         assert g.motors == [0] * 5
 
 
+def test_keep_alive_does_not_flood_the_link(fake_glove):
+    """A control loop calling set() far faster than needed with unchanged values."""
+    g = fake_glove()
+    with GloveClient(g.path, FAST) as c:
+        with c.keep_alive() as fb:
+            fb.set([7, 7, 7, 7, 7])
+            while g.commands.get(timeout=5) != "M 7 7 7 7 7":
+                pass
+            first = fb.sent
+            for _ in range(500):
+                fb.set([7, 7, 7, 7, 7])
+            assert fb.sent - first <= 2  # at most the periodic resends, not 500
+            fb.set([8, 7, 7, 7, 7])  # a change goes out at once
+            while g.commands.get(timeout=5) != "M 8 7 7 7 7":
+                pass
+
+
 def test_device_reset_mid_stream_starts_a_new_boot(fake_glove):
     g = fake_glove()
     events: queue.Queue = queue.Queue()
