@@ -131,14 +131,14 @@ def test_keep_alive_does_not_flood_the_link(fake_glove):
     """A control loop calling set() far faster than needed with unchanged values."""
     g = fake_glove()
     with GloveClient(g.path, FAST) as c:
-        with c.keep_alive() as fb:
+        with c.keep_alive(period_s=5.0) as fb:  # no periodic resend within this test
             fb.set([7, 7, 7, 7, 7])
             while g.commands.get(timeout=5) != "M 7 7 7 7 7":
                 pass
-            first = fb.sent
-            for _ in range(500):
+            for _ in range(30):
                 fb.set([7, 7, 7, 7, 7])
-            assert fb.sent - first <= 2  # at most the periodic resends, not 500
+                c.status()  # a round trip: time for the helper to act on each set()
+            assert fb.sent == 1  # the first send only, not 31
             fb.set([8, 7, 7, 7, 7])  # a change goes out at once
             while g.commands.get(timeout=5) != "M 8 7 7 7 7":
                 pass
