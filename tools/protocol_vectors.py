@@ -16,7 +16,8 @@ Format of vectors.json (all byte strings are lower-case hex without separators):
 - "frames": [{"name", "seq", "t_us", "readings": [5 ints], "bytes": hex}]  exact frame encodings.
 - "streams": [{"name", "bytes": hex, "frames": [{"seq", "t_us", "readings"}], "lines": [str],
   "lost": int}]  what a decoder must produce from the byte stream: the valid frames in order, the
-  valid text lines in order (without the line end), and the lost-frame count from seq gaps.
+  valid text lines in order (without the line end), and the lost-frame count from seq gaps (a
+  BOOT line restarts that count: the device restarted and seq begins again at 0).
 - "commands": [{"name", "input": str, "replies": [str], "state": {...}}]  each starts from the state
   after boot; input is sent to the device byte by byte (each character of the string is one byte, its
   code point 0..255); replies are the text lines the device answers, in order; state is the device
@@ -105,8 +106,13 @@ def stream_vectors() -> list[dict]:
     def add(name: str, data: bytes, frames: list[dict], lines: list[str], lost: int) -> None:
         out.append({"name": name, "bytes": data.hex(), "frames": frames, "lines": lines, "lost": lost})
 
-    add("banner then frames", (boot + "\n").encode() + b"".join(enc(f) for f in fr[:3]),
+    add("banner then frames", ("\n" + boot + "\n").encode() + b"".join(enc(f) for f in fr[:3]),
         fr[:3], [boot], 0)
+    after = [fdict(i, i * period, [500, 501, 502, 503, 504]) for i in range(2)]
+    info_line = info()
+    add("reset cuts a frame: the newline before BOOT saves the banner, seq restarts without loss",
+        enc(fr[5]) + enc(fr[6])[:9] + ("\n" + boot + "\n" + info_line + "\n").encode()
+        + b"".join(enc(f) for f in after), [fr[5]] + after, [boot, info_line], 0)
     add("reply between frames, CRLF tolerated",
         enc(fr[0]) + b"OK M\n" + enc(fr[1]) + b"ERR 3 RANGE\r\n" + enc(fr[2]),
         fr[:3], ["OK M", "ERR 3 RANGE"], 0)

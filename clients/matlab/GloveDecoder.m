@@ -11,7 +11,8 @@ classdef GloveDecoder < handle
   %   lines   1 x K cell of char, the valid text lines (without '\r\n')
   %   lineAt  1 x K, how many of this call's frames came before each line (the stream's order)
   % and updates
-  %   dec.Lost     frames missing from the sequence numbers so far, (seq - prev - 1) mod 65536
+  %   dec.Lost     frames missing from the sequence numbers so far, (seq - prev - 1) mod 65536;
+  %                a BOOT line (the device restarted, seq begins again) restarts the count
   %   dec.Frames   valid frames decoded so far
   %   dec.Rejected 0xA5 bytes that did not start a valid frame (CRC or range check failed)
   %
@@ -128,6 +129,8 @@ classdef GloveDecoder < handle
         end
       end
 
+      bootAt = lineAt(strncmp(lines, 'BOOT ', 5));
+
       % The accepted frames, decoded all at once.
       if nf > 0
         idx = bsxfun(@plus, starts(1:nf), 0:L - 1);
@@ -137,15 +140,22 @@ classdef GloveDecoder < handle
                   F(:, 8:2:16) + 256 * F(:, 9:2:17)];
         seq = frames(:, 1);
         if isempty(obj.LastSeq)
-          gaps = mod(diff(seq) - 1, 65536);
+          gaps = [0; mod(diff(seq) - 1, 65536)];   % gaps(k): frames missing just before frame k
         else
           gaps = mod(diff([obj.LastSeq; seq]) - 1, 65536);
         end
+        % A BOOT line means the device restarted and seq begins again: that jump is no loss
+        % (protocol.md 2.2, step 4). bootAt counts the frames of this call before each BOOT.
+        after = bootAt(bootAt < nf) + 1;
+        gaps(after) = 0;
         obj.Lost = obj.Lost + sum(gaps);
         obj.LastSeq = seq(end);
         obj.Frames = obj.Frames + nf;
       else
         frames = zeros(0, 7);
+      end
+      if any(bootAt == nf)
+        obj.LastSeq = [];                      % a BOOT after this call's last frame
       end
       obj.Pending = pending;
       obj.Line = line;

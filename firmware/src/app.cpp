@@ -94,6 +94,11 @@ void app_init(uint8_t reset_causes, uint32_t now_ms) {
   app_last_ms = now_ms;
   /* BOOT first, INFO right after it (docs/protocol.md 2.3). The ring is empty after reset and holds
    * both; INFO waits as the pending reply if it ever did not. */
+  /* A reset can cut a frame in the middle; its bytes would run into the BOOT line and make it noise
+   * to every decoder (docs/protocol.md 2.2). A lone newline first ends that junk as a line of its
+   * own, so the banner always arrives whole; decoders ignore empty lines. */
+  static const uint8_t app_newline = '\n';
+  board_uart_write(&app_newline, 1);
   app_reply_len = protocol_format_boot(app_reply, sizeof app_reply, reset_causes);
   app_flush_reply();
   app_info();

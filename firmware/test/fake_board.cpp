@@ -135,7 +135,7 @@ void Device::split() {
     }
     auto nl = std::find(pending_.begin() + i, pending_.end(), '\n');
     if (nl == pending_.end()) break;
-    lines_.emplace_back(pending_.begin() + i, nl);
+    if (nl != pending_.begin() + i) lines_.emplace_back(pending_.begin() + i, nl);  // empty lines carry nothing (protocol.md 2.3)
     i = static_cast<size_t>(nl - pending_.begin()) + 1;
   }
   pending_.erase(pending_.begin(), pending_.begin() + i);

@@ -49,9 +49,10 @@ TEST(App, BootSendsBootThenInfoFirst) {
   EXPECT_EQ(lines[1],
             "INFO fw=1.0.0 proto=1 channels=5 motors=5 rate=350 max_rate=545 period_us=2857.0 "
             "timeout_ms=250 deadband=0 streaming=1 baud=115200 frame_len=19");
-  // The banner and INFO are the very first bytes, before any frame.
-  std::string start(dev.raw().begin(), dev.raw().begin() + 5);
-  EXPECT_EQ(start, "BOOT ");
+  // The banner and INFO are the very first bytes, before any frame; a lone newline comes first so
+  // that a frame cut by the reset cannot run into the banner.
+  std::string start(dev.raw().begin(), dev.raw().begin() + 6);
+  EXPECT_EQ(start, "\nBOOT ");
 }
 
 TEST(App, MotorsAreSwitchedOffFirstThingAtBoot) {

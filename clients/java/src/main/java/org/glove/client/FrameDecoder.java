@@ -42,7 +42,10 @@ public final class FrameDecoder {
         this.listener = listener;
     }
 
-    /** Frames missing from the sequence numbers so far: the sum of (seq - prev - 1) mod 65536. */
+    /**
+     * Frames missing from the sequence numbers so far: the sum of (seq - prev - 1) mod 65536. A BOOT
+     * line (the device restarted, seq begins again) restarts the count.
+     */
     public long lost() {
         return lost;
     }
@@ -170,7 +173,11 @@ public final class FrameDecoder {
             bad = line[k] == '\r';
         }
         if (!bad && n > 0) {
-            listener.onLine(new String(line, 0, n, StandardCharsets.US_ASCII));
+            String text = new String(line, 0, n, StandardCharsets.US_ASCII);
+            if (text.startsWith("BOOT ")) {
+                lastSeq = -1;  // the device restarted: seq begins again, no loss (protocol.md 2.2, step 4)
+            }
+            listener.onLine(text);
         }
     }
 }
