@@ -207,7 +207,14 @@ def cmd_record(args) -> int:
 
         if args.seconds is None:
             print("recording; press Ctrl-C to stop", flush=True)
-        base = record(c, out, args.seconds, calibration=cal, metadata=meta, progress=progress, stop=stop)
+        try:
+            base = record(c, out, args.seconds, calibration=cal, metadata=meta, progress=progress, stop=stop)
+        except KeyboardInterrupt:  # Ctrl-C before the -t seconds were up: keep what was recorded
+            if tty:
+                print()
+            rec = Recording.load(out)
+            _say(f"stopped early: saved {rec.path}.npz with {len(rec.samples)} samples, marked incomplete")
+            return EXIT_INTERRUPTED
     if tty:
         print()
     rec = Recording.load(base)

@@ -167,3 +167,22 @@ def test_stream_joint_angles(fake_glove, capsys, tmp_path):
     flex = np.clip((readings - 1000) / -1000, 0, 1)
     assert np.allclose(row[7:12], flex, atol=1e-3)
     assert np.allclose(row[12:], MK3_LEFT_HAND.joint_angles(flex), atol=1e-3)
+
+
+def test_record_interrupted_keeps_the_samples(fake_glove, capsys, tmp_path, monkeypatch):
+    from glove import recording
+
+    g = fake_glove()
+    real_add = recording.Recorder.add
+    calls = []
+
+    def add_then_interrupt(self, samples):  # Ctrl-C arrives after a few blocks
+        real_add(self, samples)
+        calls.append(len(samples))
+        if len(calls) == 5:
+            raise KeyboardInterrupt
+    monkeypatch.setattr(recording.Recorder, "add", add_then_interrupt)
+    assert main(["record", "-o", str(tmp_path / "cut"), "-t", "30", "-p", g.path]) == 130
+    assert "stopped early: saved" in capsys.readouterr().err
+    rec = Recording.load(tmp_path / "cut")
+    assert len(rec.samples) == sum(calls) and rec.meta["complete"] is False
