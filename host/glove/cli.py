@@ -34,7 +34,7 @@ from . import protocol_defs as pd
 from .calibration import Calibration, RangeTracker, calibrate, finger_name
 from .client import ClientConfig, GloveClient
 from .errors import GloveError
-from .recording import Recording, base_path, record, recover
+from .recording import Recording, record, recover
 from .terminal import LiveBlock, finger_bars, progress_line, range_bar, width
 
 EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
