@@ -139,7 +139,7 @@ def run(cfg: DemoConfig) -> DemoResult:
         "config": {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()},
     }
     result = DemoResult(metrics, out)
-    glove = None
+    glove = client = None
     t_start = time.perf_counter()
     try:
         # 1. connect and calibrate ----------------------------------------------------------------
@@ -277,10 +277,7 @@ def run(cfg: DemoConfig) -> DemoResult:
         prog.end()
 
         # 6. report --------------------------------------------------------------------------------
-        if emulated:
-            prog.begin("write the report", 1)
-        else:
-            prog.begin("write the report", 1)
+        prog.begin("write the report", 1)
         result.ok = all(r["stacked"] for r in demo_rows) and rep.success
         prog.end()
     finally:
@@ -293,6 +290,8 @@ def run(cfg: DemoConfig) -> DemoResult:
             except Exception:
                 pass
             glove.close()
+        elif client is not None:
+            client.close()
         (out / "metrics.json").write_text(json.dumps(_jsonable(metrics), indent=1) + "\n")
         rpt.write_markdown(metrics, out)
     return result
