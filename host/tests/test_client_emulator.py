@@ -145,11 +145,8 @@ def test_close_and_reopen_resets_like_dtr(emu):
         first = c.status().frames
     assert emu.pwm().tolist() == [0] * 5  # close() stops the motors
     with GloveClient(emu.port, CFG) as c:
-        # The emulator notices an open some ms after it happens; an immediate reopen can beat it,
-        # and then the client asks `I` instead of waiting for a banner. Either way it connects.
-        if c.boot is not None:
-            assert c.boot.reset_cause == ("EXTERNAL",)
-            assert c.status().frames < first + 350  # counters restarted with the reset
+        assert c.boot is not None and c.boot.reset_cause == ("EXTERNAL",)  # an immediate reopen too
+        assert c.status().frames < first + 350  # counters restarted with the reset
         assert len(c.read(10, timeout=5)) == 10
         c.set_motors([2, 2, 2, 2, 2])
         assert emu.pwm().tolist() == [2] * 5
