@@ -42,7 +42,7 @@ from .recording import Recorder
 from .robot.backend import RobotBackend
 from .robot.joints import HAND_JOINTS
 from .robot.profile import MK3_LEFT_HAND, hand_targets
-from .robot.scene import WRIST_SITE
+from .robot.joints import WRIST_SITE
 from .samples import Samples
 
 #: (position (3,), quaternion w x y z (4,)) or None to keep the arm where it is.

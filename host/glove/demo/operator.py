@@ -19,7 +19,7 @@ import numpy as np
 
 from glove.robot.backend import RobotBackend
 from glove.robot.config import CupGeometry
-from glove.robot.scene import WRIST_SITE
+from glove.robot.joints import WRIST_SITE
 from glove.robot.task import StackPlan
 
 try:  # the robot part's scripted operator; only its `wrist_for` grasp geometry is used here

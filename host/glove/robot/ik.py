@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from glove.robot.backend import IkResult
 from glove.robot.joints import ARM_JOINTS
 
 
@@ -33,15 +34,6 @@ class IkConfig:
     max_step: float = 0.25        # rad per iteration, per joint
     nullspace_gain: float = 0.02
     stall: float = 1e-7           # stop when an iteration improves the error by less (m)
-
-
-@dataclass(frozen=True)
-class IkResult:
-    q: np.ndarray               # arm joint angles (7,)
-    position_error: float       # m
-    rotation_error: float       # rad (0 when no orientation was asked)
-    iterations: int
-    converged: bool
 
 
 class ArmIK:

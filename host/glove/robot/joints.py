@@ -40,3 +40,10 @@ FINGERTIPS: dict[str, str] = {
     "middle": "l_hand_medium_fingertip_link",
     "pinky": "l_hand_pinky_fingertip_link",
 }
+
+# Names the scene gives its objects and sites, shared with every backend (a real robot's tracker and
+# kinematics use the same names): the two cups, the wrist frame the IK targets, and a grasp point
+# between the fingertips.
+CUP_NAMES: tuple[str, ...] = ("cup_a", "cup_b")
+WRIST_SITE = "l_wrist"
+GRASP_SITE = "l_grasp"

@@ -24,7 +24,7 @@ import mujoco
 import numpy as np
 
 from glove.robot.config import CupGeometry, SceneConfig
-from glove.robot.joints import ARM_JOINTS, FINGERTIPS, ROBOT_JOINTS
+from glove.robot.joints import ARM_JOINTS, CUP_NAMES, FINGERTIPS, GRASP_SITE, ROBOT_JOINTS, WRIST_SITE  # noqa: F401 (re-exported)
 
 # Collision bitmasks: the robot's interacting links (forearm, wrist, hand) touch the world (cups,
 # table) but not each other; cups touch everything. Geoms collide when
@@ -33,9 +33,6 @@ _ROBOT_BIT, _WORLD_BIT = 2, 1
 # Links whose collision geometry is kept; the rest of the robot is visual only.
 _COLLIDING_ARM_LINKS = ("l_forearm", "l_wrist_1")
 
-CUP_NAMES = ("cup_a", "cup_b")
-WRIST_SITE = "l_wrist"
-GRASP_SITE = "l_grasp"
 TOUCH_SITES = {finger: f"touch_{finger}" for finger in FINGERTIPS}
 
 

@@ -19,7 +19,7 @@ from glove.robot.backend import RobotBackend
 from glove.robot.config import CupGeometry
 from glove.robot.joints import HAND_JOINTS
 from glove.robot.profile import hand_targets
-from glove.robot.scene import WRIST_SITE
+from glove.robot.joints import WRIST_SITE
 
 Tick = Callable[[RobotBackend], None]
 

@@ -1,0 +1,30 @@
+"""The layers the architecture promises: what each module may import (docs/architecture.md)."""
+import subprocess
+import sys
+
+import pytest
+
+
+def imported_after(module: str) -> set[str]:
+    code = f"import sys, {module}; print('\\n'.join(sorted(sys.modules)))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return {m.split(".")[0] for m in out.stdout.split()}
+
+
+@pytest.mark.parametrize("module", ["glove.robot.backend", "glove.robot.profile", "glove.robot.task",
+                                    "glove.teleop", "glove.calibration", "glove.client"])
+def test_interface_modules_import_without_mujoco(module):
+    # A YARP/ROS 2 bridge implements RobotBackend; teleoperation must run against it without MuJoCo.
+    assert "mujoco" not in imported_after(module)
+
+
+def test_promp_knows_nothing_of_mujoco_or_serial():
+    mods = imported_after("glove.promp")
+    assert not {"mujoco", "serial", "emulator"} & mods
+
+
+def test_backend_still_offers_the_simulated_robot_lazily():
+    from glove.robot import backend
+    from glove.robot.mujoco_backend import MujocoBackend
+    assert backend.MujocoBackend is MujocoBackend
+    assert issubclass(MujocoBackend, backend.RobotBackend)
