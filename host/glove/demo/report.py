@@ -27,18 +27,23 @@ def frame_recorder(robot, fps: float = 10.0):
     """A FrameRecorder on the table camera (None when offscreen rendering is unavailable)."""
     try:
         from glove.robot.render import Camera, FrameRecorder
-        return FrameRecorder(Camera(robot, "table", 480, 360), fps=fps)
+        return FrameRecorder(Camera(robot, "table", 448, 336), fps=fps)  # multiples of 16 for the MP4 encoder
     except Exception as e:  # no EGL/OSMesa: the report says so instead of failing the demo
         print(f"note: no frames rendered ({e})")
         return None
 
 
 def save_frames(frames, out: Path, name: str) -> list[str]:
-    """name.gif (animated) plus first/middle/last stills as PNG; returns the files written."""
+    """name.gif (animated), name.mp4 (video, with imageio-ffmpeg) and first/grasp/last stills as PNG;
+    returns the files written."""
     written = []
     if frames is None or not frames.frames:
         return written
     written.append(str(frames.save_gif(out / f"{name}.gif", scale=0.6).name))
+    try:
+        written.append(str(frames.save_video(out / f"{name}.mp4").name))
+    except RuntimeError as e:  # imageio-ffmpeg missing: the GIF and stills are still there
+        print(f"note: no video for {name} ({e})")
     from PIL import Image
     n = len(frames.frames)
     picks = {"start": 0, "grasp": int(0.42 * (n - 1)), "end": n - 1}
