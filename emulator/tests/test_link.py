@@ -63,10 +63,6 @@ def test_motor_command_reaches_the_pwm(free_emu):
     assert lat.min() > 10 * US   # it takes the firmware some time: the measurement is real
 
 
-@pytest.mark.xfail(reason="firmware: a command whose last byte arrives while the main loop encodes "
-                          "a frame waits for it (median 174 us, worst ~290-310 us, 3-6 % over "
-                          "200 us); see the emulator report",
-                   strict=False)
 def test_motor_command_to_pwm_at_most_200_us_always(free_emu):
     emu = free_emu
     with GloveClient(emu.port) as client:

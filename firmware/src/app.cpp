@@ -84,6 +84,27 @@ static void app_execute(const command_line *cmd, uint32_t now_ms) {
   app_reply_len = protocol_format_ok(app_reply, sizeof app_reply, cmd->letter);
 }
 
+/* Received bytes to the parser; each completed line is applied and its reply queued. Stops when a
+ * reply finds no TX room (it waits, and unread bytes stay in the RX ring, so replies keep their
+ * order and are never dropped). */
+static void app_commands(uint32_t now_ms) {
+  if (!app_flush_reply()) return;
+  for (;;) {
+    int16_t byte = board_uart_read();
+    if (byte < 0) break;
+    command_line cmd;
+    if (!command_feed((uint8_t)byte, &cmd)) continue;
+    if (cmd.error) {
+      app_reply_len = protocol_format_err(app_reply, sizeof app_reply, cmd.error);
+    } else {
+      app_execute(&cmd, now_ms);
+    }
+    if (!app_flush_reply()) return;
+  }
+  uint16_t lost;
+  if (board_uart_rx_overflow(&lost)) command_mark_lost(lost);
+}
+
 void app_init(uint8_t reset_causes, uint32_t now_ms) {
   motors_init(); /* first: the motors are off before anything else happens */
   safety_init(now_ms);
@@ -111,6 +132,7 @@ void app_poll(uint32_t now_ms) {
    * go back to sleep at once unless there is work or a new millisecond for the safety check. */
   if (now_ms == app_last_ms && app_reply_len == 0 && !sampler_ready() && !board_uart_rx_pending()) return;
   app_last_ms = now_ms;
+
   sampler_sample sample;
   if (sampler_take(&sample) && app_stream) {
     uint8_t frame[PROTOCOL_FRAME_LENGTH];
@@ -118,23 +140,11 @@ void app_poll(uint32_t now_ms) {
     if (!board_uart_write(frame, sizeof frame)) app_dropped++;
   }
 
+  /* The safety check before the commands: a motor command in the very millisecond the timeout
+   * expires comes second (docs/protocol.md section 4). */
   safety_poll(now_ms, motors_any_on());
 
-  if (!app_flush_reply()) return;
-  for (;;) {
-    int16_t byte = board_uart_read();
-    if (byte < 0) break;
-    command_line cmd;
-    if (!command_feed((uint8_t)byte, &cmd)) continue;
-    if (cmd.error) {
-      app_reply_len = protocol_format_err(app_reply, sizeof app_reply, cmd.error);
-    } else {
-      app_execute(&cmd, now_ms);
-    }
-    if (!app_flush_reply()) return; /* wait for TX room; unread bytes stay in the RX ring */
-  }
-  uint16_t lost;
-  if (board_uart_rx_overflow(&lost)) command_mark_lost(lost);
+  app_commands(now_ms);
 }
 
 bool app_has_work(void) {

@@ -1,16 +1,30 @@
 /* Command parser (see command.h). */
 #include "command.h"
 
-static char command_buf[PROTOCOL_LINE_MAX];
-static uint32_t command_len;      /* bytes in the current line so far (stored or not) */
+/* The line so far. */
+static uint32_t command_len;      /* bytes in the current line so far */
 static bool command_bad;          /* a byte outside 0x20..0x7E, or bytes lost */
 static bool command_blank;        /* nothing but spaces so far */
+static char command_letter;       /* upper-case command letter, once the first non-space came */
+static int8_t command_arity_now;  /* arguments the letter takes, -1: no command letter */
+static bool command_syntax;       /* a syntax error was seen (reported only if nothing outranks it) */
+static bool command_in_number;    /* the last byte was a digit of the number being read */
+static uint8_t command_digits;    /* digits of that number so far */
+static uint8_t command_argc;      /* numbers completed */
+static uint32_t command_values[COMMAND_MAX_ARGS];
 static uint32_t command_rejected; /* rx_rejected counter */
 
-void command_init(void) {
+static void command_restart(void) {
   command_len = 0;
   command_bad = false;
   command_blank = true;
+  command_syntax = false;
+  command_in_number = false;
+  command_argc = 0;
+}
+
+void command_init(void) {
+  command_restart();
   command_rejected = 0;
 }
 
@@ -69,86 +83,98 @@ static void command_range(char letter, uint8_t i, uint32_t *lo, uint32_t *hi) {
   }
 }
 
-/* Check a complete line (len <= PROTOCOL_LINE_MAX, printable, not blank). */
-static void command_parse(const char *s, uint8_t len, command_line *out) {
-  uint8_t pos = 0;
-  while (pos < len && s[pos] == ' ') pos++;
-  char c = s[pos];
-  if (command_is_digit(c)) {
-    out->letter = PROTOCOL_CMD_M; /* the original glove's "v0,v1,v2,v3,v4" */
-  } else {
+/* A digit of an argument: start a number or extend the one being read. */
+static void command_digit(uint8_t d) {
+  if (!command_in_number) {
+    if (command_argc >= command_arity_now) {
+      command_syntax = true; /* one argument too many */
+      return;
+    }
+    command_in_number = true;
+    command_digits = 0;
+    command_values[command_argc] = 0;
+  }
+  if (++command_digits > 5) {
+    command_syntax = true;
+    return;
+  }
+  command_values[command_argc] = command_values[command_argc] * 10 + d;
+}
+
+static void command_end_number(void) {
+  if (!command_in_number) return;
+  command_in_number = false;
+  command_argc++;
+}
+
+/* One byte of a line (not a terminator) into the running parse. */
+static void command_parse_byte(char c) {
+  if (command_blank) {
+    if (c == ' ') return;                       /* leading spaces */
+    command_blank = false;
+    if (command_is_digit(c)) {
+      command_letter = PROTOCOL_CMD_M;          /* the original glove's "v0,v1,v2,v3,v4" */
+      command_arity_now = command_arity(command_letter);
+      command_digit((uint8_t)(c - '0'));
+      return;
+    }
     if (c >= 'a' && c <= 'z') c = (char)(c - 'a' + 'A');
-    out->letter = c;
-    pos++;
-  }
-  int8_t arity = command_arity(out->letter);
-  if (arity < 0) {
-    out->error = PROTOCOL_ERR_UNKNOWN;
+    command_letter = c;
+    command_arity_now = command_arity(c);      /* -1: UNKNOWN at the terminator */
     return;
   }
-  /* Syntax: numbers of 1..5 digits separated by runs of spaces and commas. */
-  uint32_t values[COMMAND_MAX_ARGS + 1];
-  uint8_t argc = 0;
-  for (;;) {
-    while (pos < len && command_is_separator(s[pos])) pos++;
-    if (pos >= len) break;
-    uint32_t v = 0;
-    uint8_t digits = 0;
-    while (pos < len && command_is_digit(s[pos])) {
-      v = v * 10 + (uint32_t)(s[pos] - '0');
-      digits++;
-      pos++;
-      if (digits > 5) break;
-    }
-    if (digits == 0 || digits > 5 || (pos < len && !command_is_separator(s[pos])) ||
-        argc >= arity) {
-      out->error = PROTOCOL_ERR_SYNTAX;
-      return;
-    }
-    values[argc++] = v;
+  if (command_arity_now < 0 || command_syntax) return; /* already decided */
+  if (command_is_digit(c)) {
+    command_digit((uint8_t)(c - '0'));
+  } else if (command_is_separator(c)) {
+    command_end_number();
+  } else {
+    command_syntax = true;                      /* a non-digit where a number or separator goes */
   }
-  if (argc != arity) {
-    out->error = PROTOCOL_ERR_SYNTAX;
-    return;
-  }
-  for (uint8_t i = 0; i < argc; i++) {
+}
+
+/* The terminator: judge the whole line, in the protocol's order of errors. */
+static uint8_t command_judge(command_line *out) {
+  if (command_bad) return PROTOCOL_ERR_BADBYTE;
+  if (command_len > PROTOCOL_LINE_MAX) return PROTOCOL_ERR_TOOLONG;
+  if (command_arity_now < 0) return PROTOCOL_ERR_UNKNOWN;
+  command_end_number();
+  if (command_syntax || command_argc != command_arity_now) return PROTOCOL_ERR_SYNTAX;
+  for (uint8_t i = 0; i < command_argc; i++) {
     uint32_t lo, hi;
-    command_range(out->letter, i, &lo, &hi);
-    if (values[i] < lo || values[i] > hi) {
-      out->error = PROTOCOL_ERR_RANGE;
-      return;
-    }
+    command_range(command_letter, i, &lo, &hi);
+    if (command_values[i] < lo || command_values[i] > hi) return PROTOCOL_ERR_RANGE;
   }
-  out->argc = argc;
-  for (uint8_t i = 0; i < argc; i++) out->args[i] = (uint16_t)values[i];
-  out->error = 0;
+  out->letter = command_letter;
+  out->argc = command_argc;
+  for (uint8_t i = 0; i < command_argc; i++) out->args[i] = (uint16_t)command_values[i];
+  return 0;
 }
 
 bool command_feed(uint8_t byte, command_line *out) {
   if (byte != '\n' && byte != '\r') {
-    if (command_len < PROTOCOL_LINE_MAX) command_buf[command_len] = (char)byte;
     if (command_len != UINT32_MAX) command_len++;
-    if (byte < 0x20 || byte > 0x7E) command_bad = true;
-    if (byte != ' ') command_blank = false;
+    if (byte < 0x20 || byte > 0x7E) {
+      command_bad = true;
+      command_blank = false;
+    } else if (!command_bad && command_len <= PROTOCOL_LINE_MAX) {
+      command_parse_byte((char)byte); /* past either of those the line is rejected anyway */
+    } else if (byte != ' ') {
+      command_blank = false;
+    }
     return false;
   }
   /* End of line: decide, then start afresh. */
-  uint32_t len = command_len;
-  bool bad = command_bad;
   bool blank = command_blank;
-  command_len = 0;
-  command_bad = false;
-  command_blank = true;
-  if (blank) return false;
+  uint32_t len = command_len;
+  if (blank) {
+    command_restart();
+    return false;
+  }
   out->letter = 0;
   out->argc = 0;
-  if (bad) {
-    out->error = PROTOCOL_ERR_BADBYTE;
-  } else if (len > PROTOCOL_LINE_MAX) {
-    out->error = PROTOCOL_ERR_TOOLONG;
-  } else {
-    command_parse(command_buf, (uint8_t)len, out);
-  }
+  out->error = command_judge(out);
   if (out->error) command_rejected += len;
+  command_restart();
   return true;
 }

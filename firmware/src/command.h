@@ -1,7 +1,10 @@
 /* Command parser: the host's ASCII command lines (docs/protocol.md section 3), one byte at a time.
  *
- * Bytes go into a bounded line buffer (48 bytes, no heap, no String). At the terminator ('\n' or
- * '\r') the whole line is checked before anything is decided, errors in the protocol's order:
+ * Each byte is parsed as it arrives (no heap, no String, no line buffer): the letter, and each
+ * number converted digit by digit, while the UART is still receiving the rest of the line. That
+ * keeps the work at the terminator small, so a motor command reaches the pins well within 200 us of
+ * its last byte. Nothing is decided before the terminator ('\n' or '\r'): there the line is judged
+ * as a whole, errors in the protocol's order:
  *   BADBYTE (a byte outside 0x20..0x7E anywhere in the line, even past byte 48),
  *   TOOLONG (more than 48 bytes), UNKNOWN (first character no command letter nor digit),
  *   SYNTAX (argument count, non-digit, more than 5 digits), RANGE (a value outside its range).

@@ -5,20 +5,22 @@
 static_assert(PROTOCOL_CRC_POLY == 0x1021, "protocol_crc16 implements x^16 + x^12 + x^5 + 1 only");
 
 uint16_t protocol_crc16(const uint8_t *data, uint8_t len) {
-  /* Byte at a time instead of bit at a time: the same register, about 5x fewer AVR cycles (the
-   * bitwise loop was the main loop's largest cost), and no 512-byte table (a quarter of the RAM
-   * budget). After the byte swap and the XOR with the data byte, the low byte holds the 8 bits the
-   * bitwise loop would shift out; with t = that byte ^ (its high nibble), shifting them through
-   * x^16 + x^12 + x^5 + 1 adds t << 12, t << 5 and t, which the three XORs below do. */
-  uint16_t crc = (uint16_t)PROTOCOL_CRC_INIT;
+  /* Byte at a time instead of bit at a time (the bitwise loop was the main loop's largest cost),
+   * and no 512-byte table (a quarter of the RAM budget). With x = the high byte ^ the data byte,
+   * folded once (x ^= x >> 4), shifting the 8 bits through x^16 + x^12 + x^5 + 1 gives
+   *   crc = (crc << 8) ^ (x << 12) ^ (x << 5) ^ x.
+   * Written on the two bytes of the register, so that every shift is an 8-bit one: the AVR shifts
+   * one bit per instruction, and avr-gcc -Os turns a 16-bit shift by 12 into a 12-pass loop (the
+   * 16-bit form took ~100 cycles a byte, this one ~20; it decides how soon a frame goes out). */
+  uint8_t hi = (uint8_t)(PROTOCOL_CRC_INIT >> 8);
+  uint8_t lo = (uint8_t)PROTOCOL_CRC_INIT;
   while (len--) {
-    crc = (uint16_t)((crc >> 8) | (crc << 8));
-    crc ^= *data++;
-    crc ^= (uint8_t)(crc & 0xFF) >> 4;
-    crc ^= (uint16_t)(crc << 12);
-    crc ^= (uint16_t)((crc & 0xFF) << 5);
+    uint8_t x = (uint8_t)(hi ^ *data++);
+    x ^= (uint8_t)(x >> 4);
+    hi = (uint8_t)(lo ^ (uint8_t)(x << 4) ^ (uint8_t)(x >> 3));
+    lo = (uint8_t)(x ^ (uint8_t)(x << 5));
   }
-  return crc;
+  return (uint16_t)(((uint16_t)hi << 8) | lo);
 }
 
 static void protocol_put_u16(uint8_t *p, uint16_t v) {
