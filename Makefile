@@ -51,6 +51,7 @@ test: bootstrap protocol-check native-test pio-native-test firmware emulator pyt
 BENCHES := emulator.bench glove.bench glove.promp.bench glove.robot.bench
 bench: bootstrap firmware emulator
 	@set -e; for m in $(BENCHES); do echo; echo "== $$m"; $(PY) -m $$m; done
+	@echo; echo "== clients (Octave, Java)"; $(MAKE) --no-print-directory clients-bench
 
 demo: bootstrap firmware emulator
 	$(PY) -m glove.demo
