@@ -133,7 +133,8 @@ static int pump_out(link_t *l, int fd)
 	}
 }
 
-int link_wait_in(link_t *l, uint64_t total, uint32_t timeout_ms)
+/* The absolute CLOCK_REALTIME instant timeout_ms from now, as pthread_cond_timedwait wants it. */
+static struct timespec deadline_after(uint32_t timeout_ms)
 {
 	struct timespec until;
 	clock_gettime(CLOCK_REALTIME, &until);
@@ -143,6 +144,12 @@ int link_wait_in(link_t *l, uint64_t total, uint32_t timeout_ms)
 		until.tv_sec++;
 		until.tv_nsec -= 1000000000L;
 	}
+	return until;
+}
+
+int link_wait_in(link_t *l, uint64_t total, uint32_t timeout_ms)
+{
+	struct timespec until = deadline_after(timeout_ms);
 	pthread_mutex_lock(&l->in_lock);
 	int r = 0;
 	while (atomic_load(&l->in.head) < total && r == 0)
@@ -170,14 +177,7 @@ static void host_opened(link_t *l)
 
 int link_wait_opens(link_t *l, unsigned count, uint32_t timeout_ms)
 {
-	struct timespec until;
-	clock_gettime(CLOCK_REALTIME, &until);
-	until.tv_sec += timeout_ms / 1000;
-	until.tv_nsec += (long)(timeout_ms % 1000) * 1000000L;
-	if (until.tv_nsec >= 1000000000L) {
-		until.tv_sec++;
-		until.tv_nsec -= 1000000000L;
-	}
+	struct timespec until = deadline_after(timeout_ms);
 	pthread_mutex_lock(&l->in_lock);
 	int r = 0;
 	while (atomic_load(&l->open_events) < count && r == 0)

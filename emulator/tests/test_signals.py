@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import serial
 
 from emulator import Emulator, EmulatorError, FlexSensor, Operator, signals
 from emulator.measure import wire_frames
 from emulator.trace import ADC, PWM, TX
-from glove.protocol import FrameDecoder, encode_motors, encode_timeout
+from glove.protocol import encode_motors, encode_timeout
+from emulator.bench import LockstepHost  # pyserial + the host decoder, stepped with the emulator
 
 
 def adc_events(emu, ch, ms):
@@ -90,29 +90,6 @@ def test_flexion_helpers_invert(emu):
     assert sensor.mv(0) > sensor.mv(1)               # bending raises the resistance: lower voltage
     codes = np.arange(1024)
     assert np.array_equal(signals.mv_to_adc(signals.adc_to_mv(codes)), codes)
-
-
-class LockstepHost:
-    """A robot stand-in on the serial port, stepped with the emulator: reads frames, sends motors."""
-
-    def __init__(self, emu):
-        self.emu = emu
-        self.ser = serial.Serial(emu.port, 115200, timeout=5.0)
-        emu.wait_port_open()
-        self.dec = FrameDecoder()
-        self.delivered = 0
-
-    def write(self, data: bytes) -> None:
-        total = self.emu.host_bytes + len(data)
-        self.ser.write(data)
-        self.emu.wait_host_bytes(total)   # in the emulator before simulated time moves on
-
-    def step(self, ms):
-        self.emu.advance(ms)
-        total = self.emu.counters().delivered
-        out = self.dec.feed(self.ser.read(total - self.delivered))
-        self.delivered = total
-        return out
 
 
 def test_operator_stops_closing_when_it_feels_the_vibration(emu):
