@@ -40,7 +40,9 @@ def _command_latencies(emu, client, n):
     t, duty = pwm_timeline(tr)
     changes = tr.of(PWM)["cycle"].astype(np.int64)
     for k, e in enumerate(ends):         # each command set exactly the duties it asked for
-        upto = ends[k + 1] if k + 1 < n else np.iinfo(np.int64).max
+        # (the last one until 1 s later: flat out, the simulation can run past even the 10 s
+        # safety timeout before the trace is taken, and the trip is no part of this check)
+        upto = ends[k + 1] if k + 1 < n else e + emu.cycles(1.0)
         last = np.searchsorted(changes, upto) # events before the next command's end
         assert np.array_equal(duty[last], sent[k]), (k, duty[last], sent[k])
     return np.array([(changes[changes >= e][0] - e) / emu.frequency for e in ends])
@@ -107,9 +109,6 @@ def test_safety_timeout_switches_motors_off(emu):
     assert np.all(err > -2.0)                         # and at most a millis() tick early (now)
 
 
-@pytest.mark.xfail(reason="firmware: the timeout is counted in millis() (1.024 ms ticks, truncated), "
-                          "so it can trip about 1 ms early (seen -1.10 ms); see the emulator report",
-                   strict=False)
 def test_safety_timeout_within_1_ms(emu):
     err = _safety_errors_ms(emu)
     assert np.all(np.abs(err) <= 1.0), err

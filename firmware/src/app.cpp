@@ -13,7 +13,6 @@ static bool app_stream;          /* E 1 / E 0 */
 static uint32_t app_dropped;     /* frames dropped whole for lack of TX room */
 static char app_reply[CONFIG_REPLY_MAX];
 static uint8_t app_reply_len;    /* a reply waiting for TX room, 0 if none */
-static uint32_t app_last_ms;     /* the millisecond of the last full pass */
 
 bool app_streaming(void) { return app_stream; }
 
@@ -46,16 +45,23 @@ static bool app_flush_reply(void) {
   return true;
 }
 
+/* A motor command restarts the safety timeout; the board wakes the loop at its deadline, so the
+ * motors go off then to the microsecond, whatever else is (not) happening. */
+static void app_feed_safety(void) {
+  safety_feed(board_micros()); /* now, not the pass's start: the frame may have come in between */
+  board_wake_at(safety_deadline_us());
+}
+
 /* Apply an accepted line and prepare its reply. */
-static void app_execute(const command_line *cmd, uint32_t now_ms) {
+static void app_execute(const command_line *cmd) {
   switch (cmd->letter) {
     case PROTOCOL_CMD_M:
+      app_feed_safety(); /* first: the timeout runs from the command, not from its effect */
       motors_set_all(cmd->args);
-      safety_feed(now_ms);
       break;
     case PROTOCOL_CMD_S:
+      app_feed_safety();
       motors_set((uint8_t)cmd->args[0], cmd->args[1]);
-      safety_feed(now_ms);
       break;
     case PROTOCOL_CMD_X:
       motors_stop();
@@ -71,6 +77,7 @@ static void app_execute(const command_line *cmd, uint32_t now_ms) {
       break;
     case PROTOCOL_CMD_T:
       safety_set_timeout(cmd->args[0]);
+      board_wake_at(safety_deadline_us()); /* the running command's deadline moved */
       break;
     case PROTOCOL_CMD_D:
       motors_set_deadband((uint8_t)cmd->args[0]);
@@ -87,7 +94,7 @@ static void app_execute(const command_line *cmd, uint32_t now_ms) {
 /* Received bytes to the parser; each completed line is applied and its reply queued. Stops when a
  * reply finds no TX room (it waits, and unread bytes stay in the RX ring, so replies keep their
  * order and are never dropped). */
-static void app_commands(uint32_t now_ms) {
+static void app_commands(void) {
   if (!app_flush_reply()) return;
   for (;;) {
     int16_t byte = board_uart_read();
@@ -97,7 +104,7 @@ static void app_commands(uint32_t now_ms) {
     if (cmd.error) {
       app_reply_len = protocol_format_err(app_reply, sizeof app_reply, cmd.error);
     } else {
-      app_execute(&cmd, now_ms);
+      app_execute(&cmd);
     }
     if (!app_flush_reply()) return;
   }
@@ -105,14 +112,13 @@ static void app_commands(uint32_t now_ms) {
   if (board_uart_rx_overflow(&lost)) command_mark_lost(lost);
 }
 
-void app_init(uint8_t reset_causes, uint32_t now_ms) {
+void app_init(uint8_t reset_causes, uint32_t now_us) {
   motors_init(); /* first: the motors are off before anything else happens */
-  safety_init(now_ms);
+  safety_init(now_us);
   command_init();
   sampler_init(PROTOCOL_RATE_DEFAULT_HZ);
   app_stream = true;
   app_dropped = 0;
-  app_last_ms = now_ms;
   /* BOOT first, INFO right after it (docs/protocol.md 2.3). The ring is empty after reset and holds
    * both; INFO waits as the pending reply if it ever did not. */
   /* A reset can cut a frame in the middle; its bytes would run into the BOOT line and make it noise
@@ -127,11 +133,18 @@ void app_init(uint8_t reset_causes, uint32_t now_ms) {
   board_timer_start(sampler_period_ticks());
 }
 
-void app_poll(uint32_t now_ms) {
+void app_poll(uint32_t now_us) {
   /* The loop wakes on every interrupt, most of them (one per byte sent) with nothing for it to do:
-   * go back to sleep at once unless there is work or a new millisecond for the safety check. */
-  if (now_ms == app_last_ms && app_reply_len == 0 && !sampler_ready() && !board_uart_rx_pending()) return;
-  app_last_ms = now_ms;
+   * go back to sleep at once unless there is work or the safety timeout has run out. */
+  if (app_reply_len == 0 && !sampler_ready() && !board_uart_rx_pending() &&
+      !safety_due(now_us, motors_any_on())) {
+    return;
+  }
+
+  /* The safety check first: before the frame, whose encoding would delay the switch-off by tens of
+   * microseconds, and before the commands, since a motor command in the very millisecond the
+   * timeout expires comes second (docs/protocol.md section 4). */
+  safety_poll(now_us, motors_any_on());
 
   sampler_sample sample;
   if (sampler_take(&sample) && app_stream) {
@@ -140,11 +153,7 @@ void app_poll(uint32_t now_ms) {
     if (!board_uart_write(frame, sizeof frame)) app_dropped++;
   }
 
-  /* The safety check before the commands: a motor command in the very millisecond the timeout
-   * expires comes second (docs/protocol.md section 4). */
-  safety_poll(now_ms, motors_any_on());
-
-  app_commands(now_ms);
+  app_commands();
 }
 
 bool app_has_work(void) {

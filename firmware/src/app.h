@@ -5,9 +5,10 @@
  * calls app_init() once after reset and app_poll() on every pass of the main loop.
  *
  * The main loop never blocks. Each pass:
- *   1. a finished scan becomes a sample frame in the TX ring, or is dropped whole and counted
+ *   1. the safety timeout is checked (timed in microseconds: the board wakes the loop at the
+ *      deadline of the last motor command);
+ *   2. a finished scan becomes a sample frame in the TX ring, or is dropped whole and counted
  *      (tx_dropped) if the ring has no room;
- *   2. the safety timeout is checked;
  *   3. received bytes go to the command parser; a completed line is applied and its reply queued.
  *      If the TX ring has no room for the reply, it waits (and no more bytes are read) until the
  *      UART has drained enough: replies are never dropped, and they stay in order. */
@@ -19,10 +20,10 @@
 
 /* After reset: motors off, defaults restored, BOOT (with the reset causes, PROTOCOL_RESET_* bits)
  * and INFO queued, sampling timer started. */
-void app_init(uint8_t reset_causes, uint32_t now_ms);
+void app_init(uint8_t reset_causes, uint32_t now_us);
 
-/* One pass of the main loop at time now_ms. */
-void app_poll(uint32_t now_ms);
+/* One pass of the main loop at time now_us (board_micros()). */
+void app_poll(uint32_t now_us);
 
 /* True if app_poll() has something to do right now (the board must not sleep). */
 bool app_has_work(void);

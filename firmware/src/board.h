@@ -14,8 +14,15 @@
 #include <stdint.h>
 #include <stdbool.h>
 
-/* Milliseconds since boot (wraps after 49.7 days; users subtract, never compare). */
-uint32_t board_millis(void);
+/* Microseconds since boot, from the crystal (4 us steps on the AVR). The safety timeout is timed
+ * with it: a millisecond counter would put its trip anywhere in a window of one tick. Wraps after
+ * 2^32 us (71.6 min): users subtract, never compare. */
+uint32_t board_micros(void);
+
+/* Make sure the main loop comes round at time `us` (to within a few microseconds) even if nothing
+ * else wakes it then: the safety timeout's deadline. One wake-up is pending at most; a later call
+ * replaces it. At least 1.1 ms ahead (the shortest safety timeout is 10 ms). */
+void board_wake_at(uint32_t us);
 
 /* Disable interrupts and return the previous state; board_irq_restore() puts it back. Used for the
  * few multi-byte values shared with interrupt handlers. */

@@ -7,10 +7,12 @@
  *   motor 1  D3 = PE5 = OC3C        motor 4  D7 = PH4 = OC4B
  *   motor 2  D5 = PE3 = OC3A
  *   USB serial  UART0 (D0/D1), 115200 baud with U2X
- * Timers: Timer0 millis() (Arduino core), Timer1 sampling (CTC, /8), Timers 3 and 4 motor PWM
- * (8-bit phase correct, /1 = 31.4 kHz), watchdog 2 x 128 ms (interrupt, then reset).
+ * Timers: Timer0 micros() (Arduino core: overflow every 1.024 ms) and its compare B as the safety
+ * deadline's wake-up, Timer1 sampling (CTC, /8), Timers 3 and 4 motor PWM (8-bit phase correct,
+ * /1 = 31.4 kHz), watchdog 2 x 128 ms (interrupt, then reset).
  *
- * Interrupt handlers here: TIMER1_COMPA (sampling instants), ADC (scan), USART0_RX, USART0_UDRE, WDT.
+ * Interrupt handlers here: TIMER0_COMPB (wake-up), TIMER1_COMPA (sampling instants), ADC (scan),
+ * USART0_RX, USART0_UDRE, WDT.
  * State they share with the main loop is listed with each. */
 #include <Arduino.h>
 #include <avr/interrupt.h>
@@ -62,7 +64,33 @@ uint8_t board_reset_causes(void) {
 }
 
 /* ---- clock and interrupts --------------------------------------------------------------------- */
-uint32_t board_millis(void) { return millis(); }
+/* The Arduino core's micros(): Timer0's overflow count and counter, 4 us steps, from the crystal.
+ * (millis() would do for a clock, but it counts 1.024 ms overflows in whole milliseconds, so a
+ * timeout measured with it lands anywhere within about a millisecond of where it should.) */
+uint32_t board_micros(void) { return micros(); }
+
+/* The wake-up: Timer0's compare B, at the phase of the deadline in Timer0's 1.024 ms cycle. It fires
+ * once per cycle until the deadline has come, then switches itself off; every firing wakes the main
+ * loop, and the one at the deadline finds the timeout run out. Timer0 runs in fast PWM mode (the
+ * core's setup), where OCR0B takes a new value at the next overflow: hence the 1.1 ms minimum lead
+ * in board.h. The compare output stays disconnected (COM0B = 0): pin D4 is not touched.
+ * Shared with TIMER0_COMPB: board_wake_us (the main loop writes it with the interrupt off). */
+static volatile uint32_t board_wake_us;
+
+void board_wake_at(uint32_t us) {
+  uint8_t s = board_irq_save();
+  board_wake_us = us;
+  /* micros() is 4 * (Timer0 ticks since boot), and TCNT0 holds the low 8 bits of that tick count:
+   * the first tick at or after `us` is ceil(us / 4); the compare matches when TCNT0 reaches it. */
+  OCR0B = (uint8_t)((us + 3) >> 2);
+  TIFR0 = _BV(OCF0B);
+  TIMSK0 |= _BV(OCIE0B);
+  board_irq_restore(s);
+}
+
+ISR(TIMER0_COMPB_vect) {
+  if ((int32_t)(micros() - board_wake_us) >= 0) TIMSK0 &= (uint8_t)~_BV(OCIE0B);
+}
 
 uint8_t board_irq_save(void) {
   uint8_t sreg = SREG;

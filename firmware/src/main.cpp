@@ -13,7 +13,7 @@ extern "C" void loop(void);
 
 void setup(void) {
   board_init();
-  app_init(board_reset_causes(), board_millis());
+  app_init(board_reset_causes(), board_micros());
   board_watchdog_start();
 }
 
@@ -21,12 +21,12 @@ void loop(void) {
   board_watchdog_feed();
 #if CONFIG_STALL_TEST
   /* Test-only firmware (make firmware-stall): stall once, so the watchdog must reset us. */
-  if (!(board_reset_causes() & PROTOCOL_RESET_WATCHDOG) && board_millis() >= CONFIG_STALL_AFTER_MS) {
+  if (!(board_reset_causes() & PROTOCOL_RESET_WATCHDOG) && board_micros() >= CONFIG_STALL_AFTER_MS * 1000UL) {
     for (;;) {
       __asm__ __volatile__("");  /* a loop the compiler must keep */
     }
   }
 #endif
-  app_poll(board_millis());
+  app_poll(board_micros());
   board_idle(app_has_work);
 }

@@ -40,7 +40,7 @@ void Device::boot(uint8_t reset_causes) {
   next_byte_ = 0;
   wire_in_.clear();
   next_rx_ = 0;
-  app_init(reset_causes, millis());
+  app_init(reset_causes, micros());
 }
 
 void Device::receive(uint8_t byte) {  // the USART RX ISR
@@ -65,8 +65,10 @@ void Device::advance_us(uint64_t us) {
   Board &b = board();
   uint64_t end = b.now + us * kTicksPerUs;
   b.scan_ticks = scan_us * kTicksPerUs;
+  if (!b.rx.empty()) app_poll(micros());  // bytes that came in a burst woke the loop
   while (b.now < end) {
     uint64_t next = std::min(end, next_poll_);
+    if (b.wake_pending) next = std::min(next, std::max(b.wake_at, b.now));
     if (b.timer_running) next = std::min(next, b.next_instant);
     if (b.scan_running) next = std::min(next, b.scan_done_at);
     bool draining = host_reading && ring_used(&b.tx) != 0;
@@ -100,12 +102,17 @@ void Device::advance_us(uint64_t us) {
       receive(wire_in_.front());
       wire_in_.pop_front();
       next_rx_ = b.now + kByteTicks;
+      poll = true;
+    }
+    if (b.wake_pending && b.now >= b.wake_at) {  // the wake-up board_wake_at() asked for
+      b.wake_pending = false;
+      poll = true;
     }
     if (b.now >= next_poll_) {
       poll = true;
       next_poll_ = b.now + kPollTicks;
     }
-    if (poll) app_poll(millis());
+    if (poll) app_poll(micros());
     if (!host_reading || ring_used(&b.tx) == 0) next_byte_ = std::max(next_byte_, b.now);
   }
   split();
@@ -169,7 +176,16 @@ std::vector<int> Device::pwm() const {
 // ---- board.h on the fake board -----------------------------------------------------------------
 using fake::board;
 
-uint32_t board_millis(void) { return static_cast<uint32_t>(board().now / 2000); }
+uint32_t board_micros(void) { return static_cast<uint32_t>(board().now / 2); }
+
+void board_wake_at(uint32_t us) {
+  fake::Board &b = board();
+  // us is a 32-bit time; place it at or after now on the 64-bit fake clock.
+  uint32_t ahead = us - static_cast<uint32_t>(b.now / 2);
+  b.wake_at = (b.now / 2 + ahead) * 2;
+  b.wake_pending = true;
+  b.wakes_asked++;
+}
 
 uint8_t board_irq_save(void) {
   board().irq_depth++;

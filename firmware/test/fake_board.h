@@ -5,7 +5,8 @@
 // sleeps. The harness plays the hardware's part: sampling instants every period (calling
 // sampler_on_tick() as the Timer1 ISR would), scans that finish scan_us later (sampler_on_scan_done()
 // as the ADC ISR would), the UART sending one byte every 85 us (10 bits at 117647 baud) while the host
-// reads, and the main loop polling every 250 us.
+// reads, and the main loop polling every 250 us, on every byte received (the RX interrupt wakes
+// it, as on the board) and at the time board_wake_at() asked for.
 #ifndef FAKE_BOARD_H
 #define FAKE_BOARD_H
 
@@ -60,6 +61,10 @@ struct Board {
   uint32_t ticks_fired = 0;    // sampling instants so far
   uint16_t scan_seq = 0;       // seq of the instant whose scan runs
 
+  bool wake_pending = false;  // board_wake_at(): the main loop must run at wake_at
+  uint64_t wake_at = 0;       // fake clock ticks
+  uint32_t wakes_asked = 0;
+
   int irq_depth = 0;  // board_irq_save() nesting, to check every save is restored
 };
 
@@ -99,6 +104,7 @@ class Device {
   // Run until the fake clock reaches this many ms since boot.
   void run_to_ms(uint64_t ms);
   uint32_t millis() const { return static_cast<uint32_t>(board().now / 2000); }
+  uint32_t micros() const { return static_cast<uint32_t>(board().now / 2); }
 
   // Output received by the host since the last take_*() (text lines without '\n').
   std::vector<std::string> take_lines();

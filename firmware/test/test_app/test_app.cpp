@@ -277,6 +277,27 @@ TEST(App, SafetyTimeoutThroughTheStream) {
   EXPECT_EQ(status_field(dev, "safety_trips"), 1u);
 }
 
+TEST(App, SafetyTripsAtTheDeadlineToTheMicrosecond) {
+  // The command's last byte arrives off any millisecond or poll boundary; the motors must run
+  // until 1 us before timeout_ms after it and be off at it: the board was asked to wake the loop
+  // then (the harness's own 250 us polls would come up to 250 us late).
+  fake::Device dev;
+  dev.boot();
+  dev.advance_us(20123);
+  const std::string line = "M 9 9 9 9 9\n";
+  const uint32_t sent = dev.micros();
+  dev.send(line);
+  const uint32_t line_end = sent + static_cast<uint32_t>(line.size()) * 85;  // 85 us a byte
+  dev.advance_us(line_end - sent);
+  EXPECT_THAT(dev.pwm(), ElementsAre(9, 9, 9, 9, 9));
+  EXPECT_GE(fake::board().wakes_asked, 1u);
+  dev.advance_us(250000 - 1 - (dev.micros() - line_end));
+  EXPECT_THAT(dev.pwm(), ElementsAre(9, 9, 9, 9, 9));
+  dev.advance_us(1);
+  EXPECT_THAT(dev.pwm(), ElementsAre(0, 0, 0, 0, 0));
+  EXPECT_EQ(safety_trips(), 1u);
+}
+
 TEST(App, NothingToDoMeansTheBoardMaySleep) {
   fake::Device dev;
   dev.boot();
