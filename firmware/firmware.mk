@@ -84,7 +84,7 @@ $$($(1)_OUT)/firmware.hex: $$($(1)_OUT)/firmware.elf
 -include $$($(1)_OBJ:.o=.d) $$($(1)_CORE_OBJ:.o=.d)
 endef
 
-.PHONY: firmware firmware-stall firmware-hil native-test pio-native-test FORCE_FW_FLAGS
+.PHONY: firmware firmware-stall native-test pio-native-test FORCE_FW_FLAGS
 FORCE_FW_FLAGS:
 
 $(eval $(call fw_variant,firmware,megaatmega2560))
@@ -118,13 +118,6 @@ pio-native-test:
 	@python3 $(FW_DIR)/platformio_env.py offline-ini native $(FW_PIO) >/dev/null
 	@test -d $(FW_PIO)/core/packages/tool-scons/SCons || $$(dirname $(PIO))/python -m pip install -q --target $(FW_PIO)/core/packages/tool-scons scons
 	@cd $(FW_PIO) && PLATFORMIO_CORE_DIR=$(FW_PIO)/core $(PIO) test -d . -e native | grep -vE '\[PASSED\]$$|^(Building|Testing)\.\.\.$$|^-+$$'; exit $${PIPESTATUS[0]}
-
-# The hardware-in-the-loop probe that tests/firmware/test_firmware_hil.py runs the ELFs in (simavr).
-FW_HIL := $(BUILD)/firmware-hil/firmware_hil
-firmware-hil: $(FW_HIL)
-$(FW_HIL): $(ROOT)/tests/firmware/hil/firmware_hil.c
-	@mkdir -p $(@D)
-	@gcc -std=gnu11 -O2 -Wall -Wextra -I/usr/include/simavr -o $@ $< -lsimavr -lelf
 
 # Native tests: CMake reads the same platformio.ini (env native) through platformio_env.py; each
 # test_* folder is a suite, ctest runs every test case and prints the count.
