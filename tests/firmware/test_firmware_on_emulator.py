@@ -16,13 +16,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import serial
 
 from emulator import Emulator
 from emulator._native import DEFAULT_ELF, DEFAULT_LIBRARY, REPO_ROOT
+from emulator.bench import LockstepHost
 from emulator.measure import jitter, scan_starts, wire_frames
 from emulator.trace import ADC, PWM, RESET, RX, TIMER1, TX
-from glove.protocol import FrameDecoder, encode_motors
+from glove.protocol import encode_motors
 
 STALL_ELF = REPO_ROOT / "build" / "firmware-stall" / "firmware.elf"
 PERIOD_TICKS_350 = 5714  # Timer1 ticks of 0.5 us at 350 Hz (OCR1A = 5713)
@@ -35,35 +35,20 @@ def _need(path) -> None:
         pytest.fail(f"{path} is missing: run `make firmware firmware-stall emulator` (make test does)")
 
 
-class Host:
-    """A lock-step host on the emulator's port: writes go in before time moves on, and every
-    advance reads what the device sent meanwhile into one FrameDecoder (frames and lines in order)."""
+class Host(LockstepHost):
+    """The emulator's lock-step host (writes go in before time moves on, every advance reads what the
+    device sent meanwhile into one FrameDecoder) that also keeps every line and counts frames."""
 
     def __init__(self, emu: Emulator):
-        self.emu = emu
-        self.port = serial.Serial(emu.port, 115200, timeout=5.0)
-        emu.wait_port_open()  # the open resets the MCU at the next advance, as DTR does
-        self.dec = FrameDecoder()
-        self.delivered = 0
+        super().__init__(emu)  # the open resets the MCU at the next advance, as DTR does
         self.lines: list[str] = []
         self.frames = 0
 
-    def write(self, data: bytes) -> None:
-        total = self.emu.host_bytes + len(data)
-        self.port.write(data)
-        self.emu.wait_host_bytes(total)
-
     def step(self, ms: float):
-        self.emu.advance(ms)
-        total = self.emu.counters().delivered
-        out = self.dec.feed(self.port.read(total - self.delivered))
-        self.delivered = total
+        out = super().step(ms)
         self.lines += out.lines
         self.frames += len(out)
         return out
-
-    def close(self) -> None:
-        self.port.close()
 
 
 def _status(line: str) -> dict[str, int]:
