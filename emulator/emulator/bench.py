@@ -255,7 +255,6 @@ def bench_rate(seconds: float) -> None:
 
 
 def bench_faults() -> None:
-    from glove.protocol import FrameDecoder  # noqa: F401  (LockstepHost uses it)
     print("link faults (lock-step host, glove.protocol decoder)")
     with Emulator(DEFAULT_ELF) as emu:
         host = LockstepHost(emu)
