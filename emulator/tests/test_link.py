@@ -138,18 +138,20 @@ def test_flex_step_reaches_the_host_within_a_period_and_a_frame(emu, ch):
         # and no frame before it has the new value
         assert not np.any(wire.readings[:first, ch][wire.end_cycle[:first] > step_cycle] == new)
     frame_s = 19 * emu.byte_time_s
-    # From the sample-and-hold of this channel to the frame's first byte: the conversion, the
-    # rest of the scan, the encoding. The step can just miss a sample, so the worst case is one
-    # period more than that, plus the frame's own transmission (the bound is period +
-    # transmission; the pipeline is what a real ADC adds to it).
-    adc = tr.of(ADC, ch=ch)["cycle"].astype(np.int64)
-    k = np.searchsorted(adc, wire.start_cycle[-5:]) - 1
-    pipeline_s = float(np.max(wire.start_cycle[-5:] - adc[k])) / emu.frequency
+    # The firmware sends each frame while its scan runs (header at the sampling instant, each
+    # reading as soon as it is converted), so the frame's last byte leaves one frame time after the
+    # instant. A step that just misses this channel's sample waits for the next one, less than a
+    # period later: the bound, with no allowance for the scan.
     worst = max(latencies)
-    bound = period_s + pipeline_s + frame_s + 10 * US
+    bound = period_s + frame_s
+    print(f"\nchannel {ch}: flex step -> last frame byte {min(latencies) / US:.0f}..{worst / US:.0f} us"
+          f" (bound period + frame = {bound / US:.0f} us)")
     assert worst <= bound, f"channel {ch}: {worst / US:.0f} us > {bound / US:.0f} us"
-    assert pipeline_s < 1.5e-3
-    assert min(latencies) >= frame_s
+    # and the frame does go out during the scan: its first byte leaves before this channel's reading
+    adc = tr.of(ADC, ch=ch)["cycle"].astype(np.int64)
+    k = np.searchsorted(adc, wire.start_cycle[-5:], side="right")
+    assert np.all(adc[k] > wire.start_cycle[-5:]), "the frame waited for the scan"
+    assert min(latencies) >= 4 * emu.byte_time_s  # the reading's own two bytes and the CRC follow it
 
 
 def test_opening_the_port_resets_like_dtr_and_reopening_works(emu):
@@ -209,7 +211,9 @@ def test_watchdog_resets_a_stalled_firmware_and_the_banner_says_so(stall_elf):
         assert [b.split("reset=")[1] for b in boots] == ["EXTERNAL", "WATCHDOG"]
         k = out.lines.index(boots[1])
         assert len(out) - out.line_at[k] > 200  # streaming again after the watchdog reset
-        assert dec.stats.rejected == 0
+        # The stall can cut the frame being sent as its scan runs: that one is rejected (its CRC),
+        # and the newline before BOOT keeps the banner whole; nothing else is damaged.
+        assert dec.stats.rejected <= 1 and dec.stats.bad_lines <= 1
         c = emu.counters()
         assert c.watchdog_resets == 1
         resets = emu.take_trace().of(RESET)

@@ -73,13 +73,14 @@ def test_replayed_demonstration_comes_back_in_the_frames(emu):
     assert len(wire) > 300
     for ch in range(5):
         adc = tr.of(ADC, ch=ch)
-        # the conversion each frame reports: the last one of its channel before the frame went out
-        k = np.searchsorted(adc["cycle"], wire.start_cycle) - 1
+        # the conversion each frame reports: the last one of its channel before the frame's last
+        # byte (the frame goes out while its scan runs, so its first byte may precede it)
+        k = np.searchsorted(adc["cycle"], wire.end_cycle) - 1
         ok = k >= 1                  # frames whose conversions are in the trace...
-        ok[:10] = False              # ...and not queued behind the boot banner
+        ok[:20] = False              # ...and not queued behind the boot banner (~14 frames)
         conv_s = (adc["cycle"][k[ok]].astype(np.int64) - start) / emu.frequency
         idx = np.clip(np.floor(conv_s * 350 + 1e-9).astype(int), 0, t.size - 1)
-        assert ok.sum() > 300
+        assert ok.sum() > 280
         assert np.array_equal(wire.readings[ok, ch], rec[idx, ch])
 
 

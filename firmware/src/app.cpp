@@ -14,6 +14,12 @@ static uint32_t app_dropped;     /* frames dropped whole for lack of TX room */
 static char app_reply[CONFIG_REPLY_MAX];
 static uint8_t app_reply_len;    /* a reply waiting for TX room, 0 if none */
 
+/* The frame of the current scan, written as the scan runs (main loop only). */
+static bool app_frame_started;   /* this scan's header is handled (sent, dropped or not streaming) */
+static bool app_frame_sending;   /* ... and its frame is open in the TX ring */
+static uint8_t app_frame_next;   /* readings handled so far */
+static protocol_frame_writer app_frame_writer;
+
 bool app_streaming(void) { return app_stream; }
 
 uint32_t app_tx_dropped(void) { return app_dropped; }
@@ -112,6 +118,47 @@ static void app_commands(void) {
   if (board_uart_rx_overflow(&lost)) command_mark_lost(lost);
 }
 
+/* The current scan's frame, as far as the scan has got: the header at the first pass after the
+ * sampling instant, each reading as soon as the ADC has converted it, the CRC after the last one.
+ * The UART sends each piece at once, so the frame's last byte leaves about one frame time after the
+ * instant instead of a whole scan (~1.1 ms) later (docs/architecture.md). Room for the whole frame is
+ * taken with the header: if there is none the frame is dropped whole and counted. */
+static void app_frame(void) {
+  sampler_sample sample;
+  uint8_t count;
+  if (!sampler_peek(&sample, &count)) return;
+  uint8_t piece[PROTOCOL_FRAME_OFFSET_READINGS];
+  if (!app_frame_started) {
+    app_frame_started = true;
+    app_frame_next = 0;
+    app_frame_sending = false;
+    if (app_stream) {
+      app_frame_sending = board_uart_open(PROTOCOL_FRAME_LENGTH);
+      if (app_frame_sending) {
+        board_uart_append(piece, protocol_frame_begin(&app_frame_writer, piece, sample.seq, sample.t_us));
+      } else {
+        app_dropped++;
+      }
+    }
+  }
+  for (; app_frame_next < count; app_frame_next++) {
+    if (app_frame_sending) {
+      board_uart_append(piece, protocol_frame_reading(&app_frame_writer, piece, sample.readings[app_frame_next]));
+    }
+  }
+  if (app_frame_next < PROTOCOL_CHANNELS) return;
+  if (app_frame_sending) board_uart_append(piece, protocol_frame_end(&app_frame_writer, piece));
+  app_frame_started = false;
+  sampler_release();
+}
+
+/* True if the scan has got further than its frame. */
+static bool app_frame_due(void) {
+  int8_t progress = sampler_progress();
+  if (progress < 0) return false;
+  return !app_frame_started || (uint8_t)progress > app_frame_next;
+}
+
 void app_init(uint8_t reset_causes, uint32_t now_us) {
   motors_init(); /* first: the motors are off before anything else happens */
   safety_init(now_us);
@@ -119,6 +166,9 @@ void app_init(uint8_t reset_causes, uint32_t now_us) {
   sampler_init(PROTOCOL_RATE_DEFAULT_HZ);
   app_stream = true;
   app_dropped = 0;
+  app_frame_started = false;
+  app_frame_sending = false;
+  app_frame_next = 0;
   /* BOOT first, INFO right after it (docs/protocol.md 2.3). The ring is empty after reset and holds
    * both; INFO waits as the pending reply if it ever did not. */
   /* A reset can cut a frame in the middle; its bytes would run into the BOOT line and make it noise
@@ -136,7 +186,7 @@ void app_init(uint8_t reset_causes, uint32_t now_us) {
 void app_poll(uint32_t now_us) {
   /* The loop wakes on every interrupt, most of them (one per byte sent) with nothing for it to do:
    * go back to sleep at once unless there is work or the safety timeout has run out. */
-  if (app_reply_len == 0 && !sampler_ready() && !board_uart_rx_pending() &&
+  if (app_reply_len == 0 && !app_frame_due() && !board_uart_rx_pending() &&
       !safety_due(now_us, motors_any_on())) {
     return;
   }
@@ -146,17 +196,12 @@ void app_poll(uint32_t now_us) {
    * timeout expires comes second (docs/protocol.md section 4). */
   safety_poll(now_us, motors_any_on());
 
-  sampler_sample sample;
-  if (sampler_take(&sample) && app_stream) {
-    uint8_t frame[PROTOCOL_FRAME_LENGTH];
-    protocol_encode_frame(frame, sample.seq, sample.t_us, sample.readings);
-    if (!board_uart_write(frame, sizeof frame)) app_dropped++;
-  }
+  app_frame();
 
   app_commands();
 }
 
 bool app_has_work(void) {
   /* A reply waiting for TX room is no work: the UART's interrupt wakes the loop when room appears. */
-  return sampler_ready() || (app_reply_len == 0 && board_uart_rx_pending());
+  return app_frame_due() || (app_reply_len == 0 && board_uart_rx_pending());
 }

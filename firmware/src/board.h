@@ -7,7 +7,7 @@
  * drive the clock, the sampling timer and the ADC.
  *
  * Calls the other way (from interrupt handlers into the logic) are sampler_on_tick(),
- * sampler_on_scan_done() and the TX ring the UART drains. */
+ * sampler_on_reading() and the TX ring the UART drains. */
 #ifndef BOARD_H
 #define BOARD_H
 
@@ -36,6 +36,15 @@ void board_pwm_write(uint8_t motor, uint8_t duty);
  * room for all len bytes: a message is never torn. Never blocks. */
 bool board_uart_write(const uint8_t *data, uint8_t len);
 
+/* Open a message of len bytes that is written in pieces with board_uart_append() (a sample frame,
+ * while its scan runs): its room is taken now, and the UART sends each piece as soon as it is
+ * appended. Returns false, and takes nothing, if there is no room (or a message is already open).
+ * Messages queued with board_uart_write() meanwhile go out after it: they are never torn either. */
+bool board_uart_open(uint8_t len);
+
+/* The next bytes of the open message. */
+void board_uart_append(const uint8_t *data, uint8_t len);
+
 /* Next received byte, or -1 if none is waiting. */
 int16_t board_uart_read(void);
 
@@ -54,7 +63,8 @@ void board_timer_start(uint32_t ticks);
  * after this call. Returns the ticks elapsed since the last instant. Call with interrupts off. */
 uint32_t board_timer_restart(uint32_t ticks);
 
-/* Start a scan of the five flex channels; when done the board calls sampler_on_scan_done(). */
+/* Start a scan of the five flex channels; the board calls sampler_on_reading() for each channel in
+ * turn, as soon as it is converted. */
 void board_adc_start_scan(void);
 
 #endif /* BOARD_H */

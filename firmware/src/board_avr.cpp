@@ -223,10 +223,9 @@ ISR(TIMER1_COMPA_vect) {
  * switching on takes 25 ADC clocks instead of 13; it is channel 0's discarded one, so a scan takes
  * 1.14 ms, still well inside the shortest period (1.83 ms at 545 Hz). Off between scans also saves
  * the ADC's current.
- * Shared with ADC_vect: board_conv (conversion index in the scan) and board_readings; the main loop
- * does not touch them (the scan is started from the timer ISR). */
+ * Shared with ADC_vect: board_conv (conversion index in the scan); the main loop does not touch it
+ * (the scan is started from the timer ISR). */
 static volatile uint8_t board_conv;
-static volatile uint16_t board_readings[PROTOCOL_CHANNELS];
 
 #define BOARD_ADMUX_BASE _BV(REFS0) /* AVcc reference, right-adjusted */
 #define BOARD_ADCSRA_ON (_BV(ADEN) | _BV(ADIE) | _BV(ADPS2) | _BV(ADPS1) | _BV(ADPS0))
@@ -251,23 +250,24 @@ ISR(ADC_vect) {
   uint8_t conv = board_conv;
   uint8_t channel = conv / CONFIG_ADC_CONVERSIONS_PER_CHANNEL;
   conv++;
-  if (conv % CONFIG_ADC_CONVERSIONS_PER_CHANNEL == 0) board_readings[channel] = value;
   board_conv = conv;
   if (conv >= BOARD_SCAN_CONVERSIONS) {
     ADCSRA = 0; /* off until the next scan (see above) */
-    uint16_t copy[PROTOCOL_CHANNELS];
-    for (uint8_t c = 0; c < PROTOCOL_CHANNELS; c++) copy[c] = board_readings[c];
-    sampler_on_scan_done(copy);
-    return;
+  } else {
+    /* The next conversion first: it runs while the reading goes to the sampler (and on into the
+     * frame), so handing it over adds nothing to the scan. */
+    ADMUX = BOARD_ADMUX_BASE | (uint8_t)(conv / CONFIG_ADC_CONVERSIONS_PER_CHANNEL);
+    ADCSRA = BOARD_ADCSRA_ON | _BV(ADSC);
   }
-  ADMUX = BOARD_ADMUX_BASE | (uint8_t)(conv / CONFIG_ADC_CONVERSIONS_PER_CHANNEL);
-  ADCSRA = BOARD_ADCSRA_ON | _BV(ADSC);
+  /* The channel's last conversion is its reading; the main loop puts it in the frame at once. */
+  if (conv % CONFIG_ADC_CONVERSIONS_PER_CHANNEL == 0) sampler_on_reading(channel, value);
 }
 
 /* ---- UART0 ------------------------------------------------------------------------------------
  * Our own ISRs and rings instead of HardwareSerial, whose write() busy-waits when its buffer is full.
- * Shared: board_tx (main writes head, USART0_UDRE reads tail), board_rx (USART0_RX writes head, main
- * reads tail), board_rx_lost (RX ISR counts bytes it had to drop; main clears it). */
+ * Shared: board_tx (main writes head and commit, USART0_UDRE reads tail), board_rx (USART0_RX
+ * writes head and commit, main reads tail), board_rx_lost (RX ISR counts bytes it had to drop; main
+ * clears it). */
 static volatile uint8_t board_tx_buf[CONFIG_TX_RING_SIZE];
 static volatile uint8_t board_rx_buf[CONFIG_RX_RING_SIZE];
 static ring board_tx;
@@ -289,6 +289,13 @@ bool board_uart_write(const uint8_t *data, uint8_t len) {
   if (!ring_write(&board_tx, data, len)) return false;
   UCSR0B |= _BV(UDRIE0); /* the UDRE interrupt drains the ring and switches itself off */
   return true;
+}
+
+bool board_uart_open(uint8_t len) { return ring_open(&board_tx, len); }
+
+void board_uart_append(const uint8_t *data, uint8_t len) {
+  ring_append(&board_tx, data, len);
+  UCSR0B |= _BV(UDRIE0);
 }
 
 int16_t board_uart_read(void) { return ring_get(&board_rx); }

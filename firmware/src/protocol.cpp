@@ -4,7 +4,7 @@
 /* The byte-wise form below is specific to this polynomial. */
 static_assert(PROTOCOL_CRC_POLY == 0x1021, "protocol_crc16 implements x^16 + x^12 + x^5 + 1 only");
 
-uint16_t protocol_crc16(const uint8_t *data, uint8_t len) {
+uint16_t protocol_crc16_update(uint16_t crc, const uint8_t *data, uint8_t len) {
   /* Byte at a time instead of bit at a time (the bitwise loop was the main loop's largest cost),
    * and no 512-byte table (a quarter of the RAM budget). With x = the high byte ^ the data byte,
    * folded once (x ^= x >> 4), shifting the 8 bits through x^16 + x^12 + x^5 + 1 gives
@@ -12,8 +12,8 @@ uint16_t protocol_crc16(const uint8_t *data, uint8_t len) {
    * Written on the two bytes of the register, so that every shift is an 8-bit one: the AVR shifts
    * one bit per instruction, and avr-gcc -Os turns a 16-bit shift by 12 into a 12-pass loop (the
    * 16-bit form took ~100 cycles a byte, this one ~20; it decides how soon a frame goes out). */
-  uint8_t hi = (uint8_t)(PROTOCOL_CRC_INIT >> 8);
-  uint8_t lo = (uint8_t)PROTOCOL_CRC_INIT;
+  uint8_t hi = (uint8_t)(crc >> 8);
+  uint8_t lo = (uint8_t)crc;
   while (len--) {
     uint8_t x = (uint8_t)(hi ^ *data++);
     x ^= (uint8_t)(x >> 4);
@@ -23,23 +23,47 @@ uint16_t protocol_crc16(const uint8_t *data, uint8_t len) {
   return (uint16_t)(((uint16_t)hi << 8) | lo);
 }
 
+uint16_t protocol_crc16(const uint8_t *data, uint8_t len) {
+  return protocol_crc16_update((uint16_t)PROTOCOL_CRC_INIT, data, len);
+}
+
 static void protocol_put_u16(uint8_t *p, uint16_t v) {
   p[0] = (uint8_t)v;
   p[1] = (uint8_t)(v >> 8);
 }
 
-void protocol_encode_frame(uint8_t out[PROTOCOL_FRAME_LENGTH], uint16_t seq, uint32_t t_us,
-                           const uint16_t readings[PROTOCOL_CHANNELS]) {
+/* The CRC covers every byte after the sync byte up to the last reading (protocol_defs.h). */
+static_assert(PROTOCOL_FRAME_CRC_FIRST == 1 && PROTOCOL_FRAME_CRC_LAST == PROTOCOL_FRAME_OFFSET_CRC - 1,
+              "the frame writer assumes the CRC covers header and readings after the sync byte");
+
+uint8_t protocol_frame_begin(protocol_frame_writer *w, uint8_t out[PROTOCOL_FRAME_OFFSET_READINGS],
+                             uint16_t seq, uint32_t t_us) {
   out[0] = PROTOCOL_FRAME_SYNC;
   protocol_put_u16(out + PROTOCOL_FRAME_OFFSET_SEQ, seq);
   protocol_put_u16(out + PROTOCOL_FRAME_OFFSET_T_US, (uint16_t)t_us);
   protocol_put_u16(out + PROTOCOL_FRAME_OFFSET_T_US + 2, (uint16_t)(t_us >> 16));
-  for (uint8_t c = 0; c < PROTOCOL_CHANNELS; c++) {
-    protocol_put_u16(out + PROTOCOL_FRAME_OFFSET_READINGS + 2 * c, readings[c]);
-  }
-  uint16_t crc = protocol_crc16(out + PROTOCOL_FRAME_CRC_FIRST,
-                                PROTOCOL_FRAME_CRC_LAST - PROTOCOL_FRAME_CRC_FIRST + 1);
-  protocol_put_u16(out + PROTOCOL_FRAME_OFFSET_CRC, crc);
+  w->crc = protocol_crc16(out + PROTOCOL_FRAME_CRC_FIRST,
+                          PROTOCOL_FRAME_OFFSET_READINGS - PROTOCOL_FRAME_CRC_FIRST);
+  return PROTOCOL_FRAME_OFFSET_READINGS;
+}
+
+uint8_t protocol_frame_reading(protocol_frame_writer *w, uint8_t out[2], uint16_t reading) {
+  protocol_put_u16(out, reading);
+  w->crc = protocol_crc16_update(w->crc, out, 2);
+  return 2;
+}
+
+uint8_t protocol_frame_end(const protocol_frame_writer *w, uint8_t out[2]) {
+  protocol_put_u16(out, w->crc);
+  return 2;
+}
+
+void protocol_encode_frame(uint8_t out[PROTOCOL_FRAME_LENGTH], uint16_t seq, uint32_t t_us,
+                           const uint16_t readings[PROTOCOL_CHANNELS]) {
+  protocol_frame_writer w;
+  uint8_t n = protocol_frame_begin(&w, out, seq, t_us);
+  for (uint8_t c = 0; c < PROTOCOL_CHANNELS; c++) n += protocol_frame_reading(&w, out + n, readings[c]);
+  protocol_frame_end(&w, out + n);
 }
 
 /* A text line being written: appends stop silently at cap - 1 so the '\n' always fits. */

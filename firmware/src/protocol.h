@@ -20,10 +20,26 @@
 
 /* CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, no reflection, no final XOR). */
 uint16_t protocol_crc16(const uint8_t *data, uint8_t len);
+/* The same CRC continued over more bytes: protocol_crc16(d, n) is
+ * protocol_crc16_update(PROTOCOL_CRC_INIT, d, n), and a frame's CRC can be built piece by piece. */
+uint16_t protocol_crc16_update(uint16_t crc, const uint8_t *data, uint8_t len);
 
 /* Write the 19-byte sample frame for one sampling instant into out. */
 void protocol_encode_frame(uint8_t out[PROTOCOL_FRAME_LENGTH], uint16_t seq, uint32_t t_us,
                            const uint16_t readings[PROTOCOL_CHANNELS]);
+
+/* The same frame written in pieces, as the firmware sends it: the header (sync, seq, t_us) at the
+ * sampling instant, each reading as soon as it is converted, the CRC last, so the first bytes are on
+ * the wire while the ADC still converts the rest. Each call writes its piece to out and returns its
+ * length; begin, then PROTOCOL_CHANNELS readings in channel order, then end give exactly the bytes of
+ * protocol_encode_frame(). */
+typedef struct {
+  uint16_t crc; /* over the bytes written so far (after the sync byte) */
+} protocol_frame_writer;
+uint8_t protocol_frame_begin(protocol_frame_writer *w, uint8_t out[PROTOCOL_FRAME_OFFSET_READINGS],
+                             uint16_t seq, uint32_t t_us);
+uint8_t protocol_frame_reading(protocol_frame_writer *w, uint8_t out[2], uint16_t reading);
+uint8_t protocol_frame_end(const protocol_frame_writer *w, uint8_t out[2]);
 
 /* What INFO reports. */
 typedef struct {

@@ -5,12 +5,17 @@ void ring_init(ring *r, volatile uint8_t *buf, uint16_t size) {
   r->buf = buf;
   r->mask = (uint8_t)(size - 1);
   r->head = 0;
+  r->commit = 0;
   r->tail = 0;
+  r->fill = 0;
+  r->open_left = 0;
 }
 
 uint8_t ring_used(const ring *r) { return (uint8_t)((r->head - r->tail) & r->mask); }
 
 uint8_t ring_free(const ring *r) { return (uint8_t)(r->mask - ring_used(r)); }
+
+uint8_t ring_readable(const ring *r) { return (uint8_t)((r->commit - r->tail) & r->mask); }
 
 bool ring_write(ring *r, const uint8_t *data, uint8_t len) {
   if (len > ring_free(r)) return false;
@@ -19,16 +24,41 @@ bool ring_write(ring *r, const uint8_t *data, uint8_t len) {
     r->buf[head] = data[i];
     head = (uint8_t)((head + 1) & r->mask);
   }
-  /* Publish only after every byte is in place: the consumer never sees half a message. */
   r->head = head;
+  /* Publish only after every byte is in place: the consumer never sees half a message. Behind an
+   * open message the bytes wait until it is complete (ring_append() publishes them). */
+  if (r->open_left == 0) r->commit = head;
   return true;
 }
 
 bool ring_put(ring *r, uint8_t byte) { return ring_write(r, &byte, 1); }
 
+bool ring_open(ring *r, uint8_t len) {
+  if (r->open_left != 0 || len == 0 || len > ring_free(r)) return false;
+  r->fill = r->head; /* == commit: nothing is queued behind an open message before it opens */
+  r->head = (uint8_t)((r->head + len) & r->mask);
+  r->open_left = len;
+  return true;
+}
+
+void ring_append(ring *r, const uint8_t *data, uint8_t len) {
+  uint8_t fill = r->fill;
+  while (len-- && r->open_left != 0) {
+    r->buf[fill] = *data++;
+    fill = (uint8_t)((fill + 1) & r->mask);
+    r->open_left--;
+  }
+  r->fill = fill;
+  /* The appended bytes are in place: let the consumer have them, and once the message is complete,
+   * whatever was queued behind it too. */
+  r->commit = r->open_left == 0 ? r->head : fill;
+}
+
+bool ring_is_open(const ring *r) { return r->open_left != 0; }
+
 int16_t ring_get(ring *r) {
   uint8_t tail = r->tail;
-  if (tail == r->head) return -1;
+  if (tail == r->commit) return -1;
   uint8_t byte = r->buf[tail];
   r->tail = (uint8_t)((tail + 1) & r->mask);
   return byte;

@@ -5,8 +5,8 @@
 #include "config.h"
 
 /* Shared with the timer and ADC ISRs. */
-static volatile uint8_t sampler_busy;   /* a scan was started and not yet taken by main */
-static volatile uint8_t sampler_done;   /* the scan finished: sampler_scan is complete */
+static volatile uint8_t sampler_busy;   /* a scan was started and not yet released by main */
+static volatile uint8_t sampler_count;  /* readings of the running scan in sampler_scan so far */
 static volatile uint16_t sampler_next_seq;
 static volatile uint32_t sampler_last_us;     /* time of the last instant, whole us ... */
 static volatile uint8_t sampler_last_half;    /* ... plus this many half us (0 or 1) */
@@ -33,7 +33,7 @@ uint32_t sampler_chunk_ticks(uint32_t remaining) {
 void sampler_init(uint16_t rate_hz) {
   uint8_t s = board_irq_save();
   sampler_busy = 0;
-  sampler_done = 0;
+  sampler_count = 0;
   sampler_next_seq = 0;
   sampler_last_us = 0;
   sampler_last_half = 0;
@@ -70,6 +70,7 @@ void sampler_on_tick(void) {
   bool overrun = sampler_busy != 0;
   if (!overrun) {
     sampler_busy = 1;
+    sampler_count = 0;
     board_adc_start_scan();
   }
   uint32_t ticks = sampler_to_next;
@@ -89,27 +90,47 @@ void sampler_on_tick(void) {
     sampler_overruns = sampler_overruns + 1;
     return;
   }
-  /* The scan takes over 1 ms: these are in place long before sampler_on_scan_done() can run. */
+  /* The first conversion takes 200 us: these are in place long before the first reading, and the
+   * main loop cannot look before this ISR returns. */
   sampler_scan.seq = seq;
   sampler_scan.t_us = us;
 }
 
-void sampler_on_scan_done(const uint16_t readings[PROTOCOL_CHANNELS]) {
-  if (!sampler_busy || sampler_done) return; /* no scan was asked for: ignore */
-  for (uint8_t c = 0; c < PROTOCOL_CHANNELS; c++) sampler_scan.readings[c] = readings[c];
-  sampler_done = 1;
+void sampler_on_reading(uint8_t channel, uint16_t value) {
+  uint8_t count = sampler_count;
+  if (!sampler_busy || channel != count || count >= PROTOCOL_CHANNELS) return; /* not asked for */
+  sampler_scan.readings[channel] = value;
+  sampler_count = (uint8_t)(count + 1); /* publishes the reading stored above */
 }
 
-bool sampler_ready(void) { return sampler_done != 0; }
+void sampler_on_scan_done(const uint16_t readings[PROTOCOL_CHANNELS]) {
+  for (uint8_t c = 0; c < PROTOCOL_CHANNELS; c++) sampler_on_reading(c, readings[c]);
+}
 
-bool sampler_take(sampler_sample *out) {
-  if (!sampler_done) return false;
-  /* While done is set the ISRs leave sampler_scan alone: no need to disable interrupts. */
+bool sampler_peek(sampler_sample *out, uint8_t *count) {
+  if (!sampler_busy) return false;
+  /* While busy the tick ISR leaves seq and t_us alone, and the ADC ISR only adds readings beyond
+   * the count read here: no need to disable interrupts. */
+  uint8_t n = sampler_count;
   out->seq = sampler_scan.seq;
   out->t_us = sampler_scan.t_us;
-  for (uint8_t c = 0; c < PROTOCOL_CHANNELS; c++) out->readings[c] = sampler_scan.readings[c];
-  sampler_done = 0;
+  for (uint8_t c = 0; c < n; c++) out->readings[c] = sampler_scan.readings[c];
+  *count = n;
+  return true;
+}
+
+int8_t sampler_progress(void) { return sampler_busy ? (int8_t)sampler_count : (int8_t)-1; }
+
+void sampler_release(void) {
   sampler_busy = 0; /* the next tick may start a scan */
+}
+
+bool sampler_ready(void) { return sampler_busy && sampler_count >= PROTOCOL_CHANNELS; }
+
+bool sampler_take(sampler_sample *out) {
+  uint8_t n;
+  if (!sampler_peek(out, &n) || n < PROTOCOL_CHANNELS) return false;
+  sampler_release();
   return true;
 }
 

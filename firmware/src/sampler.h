@@ -3,19 +3,23 @@
  * Timer1 (board) ticks once per sampling instant and calls sampler_on_tick() from its compare ISR.
  * Each instant spends one sequence number and gets its nominal time, whether or not it produces a
  * frame, so the host's seq arithmetic and t_us stay exact:
- *   - if the previous scan is still running (or its result not yet taken by the main loop), the
- *     instant is an overrun: counted, no scan, no frame;
- *   - otherwise it starts a scan of the five channels (board_adc_start_scan()), whose result the ADC
- *     ISR hands back with sampler_on_scan_done(), and the main loop picks up with sampler_take().
+ *   - if the previous scan is still running (or not yet released by the main loop), the instant is
+ *     an overrun: counted, no scan, no frame;
+ *   - otherwise it starts a scan of the five channels (board_adc_start_scan()). The ADC ISR hands
+ *     each channel's reading back as soon as it is converted (sampler_on_reading()), and the main
+ *     loop reads the scan while it runs (sampler_peek(): the instant and the readings so far), so
+ *     that the frame's first bytes are on the wire before the last channel is converted. Once it has
+ *     all five it releases the scan (sampler_release()) for the next instant.
  *
  * Time: t_us is the nominal start of the scan, summed from timer ticks of 0.5 us, never read from a
  * clock, so it has no jitter. A period with a half microsecond (e.g. 6667 ticks at 300 Hz) carries
  * the half over: instants are at floor(n * ticks / 2) us, alternating between the two neighbouring
  * whole microseconds.
  *
- * Shared with interrupts (all in sampler.cpp, volatile): the busy/ready flags (single bytes, atomic),
- * the counters and next-instant schedule (written by the tick ISR; main reads or changes them only
- * with interrupts off), and the latched scan (written by the ISRs while busy, read by main once ready). */
+ * Shared with interrupts (all in sampler.cpp, volatile): the busy flag and the count of readings so
+ * far (single bytes, atomic; a reading is stored before the count that publishes it), the counters
+ * and next-instant schedule (written by the tick ISR; main reads or changes them only with interrupts
+ * off), and the latched scan (written by the ISRs while busy, read by main up to the count). */
 #ifndef SAMPLER_H
 #define SAMPLER_H
 
@@ -49,14 +53,29 @@ uint32_t sampler_period_ticks(void);
 /* Timer ISR: one sampling instant. */
 void sampler_on_tick(void);
 
-/* ADC ISR: the scan started by the last accepted tick finished with these readings. */
+/* ADC ISR: channel `channel` of the running scan was converted. Readings come in channel order; one
+ * out of order, or with no scan running, is ignored. */
+void sampler_on_reading(uint8_t channel, uint16_t value);
+
+/* All five readings at once (as if each had been reported with sampler_on_reading()). */
 void sampler_on_scan_done(const uint16_t readings[PROTOCOL_CHANNELS]);
 
-/* Main loop: if a finished scan waits, copy it out, free the sampler for the next instant, and
- * return true. */
+/* Main loop: the scan of the current instant, finished or still running. False if none is running
+ * or waiting for release; else *out gets its seq and t_us and its first *count readings (0..5, the
+ * rest untouched). */
+bool sampler_peek(sampler_sample *out, uint8_t *count);
+
+/* Readings of the current scan so far (0..5), or -1 if there is no scan: what sampler_peek() would
+ * report, cheap enough for the idle check. */
+int8_t sampler_progress(void);
+
+/* Main loop: done with the current scan; the next instant may start one. */
+void sampler_release(void);
+
+/* Main loop: if the current scan has finished, copy it out, release it, and return true. */
 bool sampler_take(sampler_sample *out);
 
-/* True if a finished scan waits for sampler_take(). */
+/* True if the current scan has finished and waits for release. */
 bool sampler_ready(void);
 
 /* Counters since sampler_init(), read atomically. */

@@ -71,16 +71,19 @@ void Device::advance_us(uint64_t us) {
     if (b.wake_pending) next = std::min(next, std::max(b.wake_at, b.now));
     if (b.timer_running) next = std::min(next, b.next_instant);
     if (b.scan_running) next = std::min(next, b.scan_done_at);
-    bool draining = host_reading && ring_used(&b.tx) != 0;
+    bool draining = host_reading && ring_readable(&b.tx) != 0;
     if (draining) next = std::min(next, std::max(next_byte_, b.now));
     if (!wire_in_.empty()) next = std::min(next, next_rx_);
     b.now = next;
     bool poll = false;
-    if (b.scan_running && b.now >= b.scan_done_at) {  // ADC ISR: scan finished
-      b.scan_running = false;
-      uint16_t r[PROTOCOL_CHANNELS];
-      for (uint8_t c = 0; c < PROTOCOL_CHANNELS; c++) r[c] = adc(b.scan_seq, c);
-      sampler_on_scan_done(r);
+    if (b.scan_running && b.now >= b.scan_done_at) {  // ADC ISR: a channel converted
+      uint8_t c = b.scan_channel++;
+      sampler_on_reading(c, adc(b.scan_seq, c));
+      if (b.scan_channel >= PROTOCOL_CHANNELS) {
+        b.scan_running = false;
+      } else {
+        b.scan_done_at = b.scan_started_at + b.scan_ticks * (b.scan_channel + 1u) / PROTOCOL_CHANNELS;
+      }
       poll = true;
     }
     if (b.timer_running && b.now >= b.next_instant) {  // Timer1 ISR: a sampling instant
@@ -113,7 +116,7 @@ void Device::advance_us(uint64_t us) {
       next_poll_ = b.now + kPollTicks;
     }
     if (poll) app_poll(micros());
-    if (!host_reading || ring_used(&b.tx) == 0) next_byte_ = std::max(next_byte_, b.now);
+    if (!host_reading || ring_readable(&b.tx) == 0) next_byte_ = std::max(next_byte_, b.now);
   }
   split();
 }
@@ -202,6 +205,10 @@ void board_pwm_write(uint8_t motor, uint8_t duty) {
 
 bool board_uart_write(const uint8_t *data, uint8_t len) { return ring_write(&board().tx, data, len); }
 
+bool board_uart_open(uint8_t len) { return ring_open(&board().tx, len); }
+
+void board_uart_append(const uint8_t *data, uint8_t len) { ring_append(&board().tx, data, len); }
+
 int16_t board_uart_read(void) {
   fake::Board &b = board();
   if (b.rx.empty()) return -1;
@@ -243,6 +250,8 @@ void board_adc_start_scan(void) {
   fake::Board &b = board();
   b.scans_started++;
   b.scan_running = true;
-  b.scan_done_at = b.now + b.scan_ticks;
+  b.scan_started_at = b.now;
+  b.scan_channel = 0;
+  b.scan_done_at = b.now + b.scan_ticks / PROTOCOL_CHANNELS;
   b.scan_seq = static_cast<uint16_t>(b.ticks_fired - 1);
 }

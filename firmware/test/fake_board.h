@@ -3,8 +3,8 @@
 //
 // Time is simulated in Timer1 ticks (0.5 us) and only moves when a test advances it; nothing
 // sleeps. The harness plays the hardware's part: sampling instants every period (calling
-// sampler_on_tick() as the Timer1 ISR would), scans that finish scan_us later (sampler_on_scan_done()
-// as the ADC ISR would), the UART sending one byte every 85 us (10 bits at 117647 baud) while the host
+// sampler_on_tick() as the Timer1 ISR would), scans whose channels are converted one after the other
+// over scan_us (sampler_on_reading() as the ADC ISR would), the UART sending one byte every 85 us (10 bits at 117647 baud) while the host
 // reads, and the main loop polling every 250 us, on every byte received (the RX interrupt wakes
 // it, as on the board) and at the time board_wake_at() asked for.
 #ifndef FAKE_BOARD_H
@@ -55,7 +55,9 @@ struct Board {
   uint32_t timer_starts = 0;
 
   bool scan_running = false;
-  uint64_t scan_done_at = 0;
+  uint64_t scan_started_at = 0;
+  uint8_t scan_channel = 0;    // next channel to convert
+  uint64_t scan_done_at = 0;   // when it is converted
   uint32_t scan_ticks = 2080;  // how long a scan takes
   uint32_t scans_started = 0;
   uint32_t ticks_fired = 0;    // sampling instants so far

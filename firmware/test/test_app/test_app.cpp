@@ -125,6 +125,55 @@ TEST(App, SequenceWrapsInTheStream) {
   EXPECT_TRUE(wrapped);
 }
 
+// The frame goes out while its scan runs (header at the instant, each reading once converted): its
+// last byte arrives one frame time (19 bytes x 85 us) after the instant, not a whole scan later.
+TEST(App, EachFrameIsSentWhileItsScanRuns) {
+  fake::Device dev;
+  ASSERT_EQ(dev.scan_us, 1040u);
+  dev.boot();
+  dev.advance_ms(100);  // BOOT, INFO and the frames queued behind them are out
+  dev.take_lines();
+  dev.take_frames();
+  std::vector<uint32_t> after_instant;
+  while (after_instant.size() < 50) {
+    dev.advance_us(5);
+    for (const fake::Frame &f : dev.take_frames()) after_instant.push_back(dev.micros() - f.t_us);
+  }
+  for (uint32_t us : after_instant) {
+    EXPECT_GE(us, 18u * 85u);       // the last byte starts 18 byte times after the first ...
+    EXPECT_LE(us, 18u * 85u + 5u);  // ... which starts at the instant (5 us: this loop's step)
+  }
+}
+
+// A command completed while a frame is half sent is applied at once, and its reply follows the frame,
+// whole: neither is torn, wherever the command falls in the scan.
+TEST(App, RepliesDuringAScanFollowItsFrameWhole) {
+  fake::Device dev;
+  dev.boot();
+  dev.advance_ms(100);
+  dev.take_lines();
+  dev.take_frames();
+  int sent = 0;
+  for (uint32_t phase = 0; phase < 2857; phase += 97) {  // the command's end at every phase of a period
+    dev.send("S 1 " + std::to_string(sent % 200) + "\n");
+    sent++;
+    dev.advance_us(2857 * 3 + phase);
+    EXPECT_EQ(dev.pwm()[1], (sent - 1) % 200);
+  }
+  dev.advance_ms(20);
+  std::vector<std::string> lines = dev.take_lines();
+  EXPECT_EQ(lines.size(), static_cast<size_t>(sent));
+  for (const std::string &l : lines) EXPECT_EQ(l, "OK S");
+  std::vector<fake::Frame> frames = dev.take_frames();
+  ASSERT_GT(frames.size(), 80u);
+  for (size_t i = 0; i < frames.size(); i++) {
+    ASSERT_EQ(protocol_crc16(frames[i].bytes.data() + 1, 16), frames[i].bytes[17] | frames[i].bytes[18] << 8);
+    if (i) {
+      EXPECT_EQ(frames[i].seq, static_cast<uint16_t>(frames[i - 1].seq + 1));  // none lost
+    }
+  }
+}
+
 TEST(App, AHostThatDoesNotReadLosesWholeFramesCountedExactly) {
   fake::Device dev;
   dev.boot();

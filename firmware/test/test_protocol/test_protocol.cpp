@@ -55,6 +55,39 @@ TEST(ProtocolCrc, CheckValueFromConstants) {
   EXPECT_EQ(protocol_crc16(digits, sizeof digits), PROTOCOL_CRC_CHECK);
 }
 
+TEST(ProtocolCrc, ContinuedPieceByPieceEqualsTheWhole) {
+  std::vector<uint8_t> data;
+  for (int i = 0; i < 16; i++) data.push_back(static_cast<uint8_t>(37 * i + 5));
+  uint16_t whole = protocol_crc16(data.data(), static_cast<uint8_t>(data.size()));
+  for (uint8_t cut = 0; cut <= data.size(); cut++) {
+    uint16_t crc = protocol_crc16(data.data(), cut);
+    crc = protocol_crc16_update(crc, data.data() + cut, static_cast<uint8_t>(data.size() - cut));
+    EXPECT_EQ(crc, whole) << "cut at " << int(cut);
+  }
+}
+
+// The firmware sends each frame in pieces as its scan runs; the pieces must add up to the vector's bytes.
+TEST(ProtocolFrameWriter, PiecesGiveTheVectorBytes) {
+  for (const std::string &name : vectors::names("frames")) {
+    const json::Value &v = vectors::find("frames", name);
+    std::vector<int64_t> r = v["readings"].as_ints();
+    std::vector<uint8_t> bytes;
+    protocol_frame_writer w;
+    uint8_t piece[PROTOCOL_FRAME_OFFSET_READINGS];
+    uint8_t n = protocol_frame_begin(&w, piece, static_cast<uint16_t>(v["seq"].as_int()), static_cast<uint32_t>(v["t_us"].as_int()));
+    EXPECT_EQ(n, PROTOCOL_FRAME_OFFSET_READINGS);
+    bytes.insert(bytes.end(), piece, piece + n);
+    for (int c = 0; c < PROTOCOL_CHANNELS; c++) {
+      n = protocol_frame_reading(&w, piece, static_cast<uint16_t>(r[c]));
+      EXPECT_EQ(n, 2);
+      bytes.insert(bytes.end(), piece, piece + n);
+    }
+    n = protocol_frame_end(&w, piece);
+    bytes.insert(bytes.end(), piece, piece + n);
+    EXPECT_THAT(bytes, ElementsAreArray(vectors::hex(v["bytes"].as_string()))) << name;
+  }
+}
+
 class FrameVector : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(FrameVector, EncodesToTheExactBytes) {

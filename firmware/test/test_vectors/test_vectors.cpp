@@ -46,7 +46,9 @@ TEST_P(CommandVector, RepliesAndState) {
   dev.take_frames();
 
   dev.send(v["input"].as_string());
-  dev.advance_us(85 * v["input"].as_string().size() + 20000);
+  // Time for the input to arrive and the replies to come back: the longest (INFO, ~13 ms on the wire)
+  // may queue behind the frames of the first 20 ms, which the ring holds while BOOT and INFO go out.
+  dev.advance_us(85 * v["input"].as_string().size() + 30000);
   std::vector<std::string> replies = dev.take_lines();
   // STATUS counts frames since boot; the vectors hold the count right after boot (0). Compare the
   // other fields exactly and the frame count against the frames the harness saw.
