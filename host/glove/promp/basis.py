@@ -17,6 +17,10 @@ import numpy as np
 # Basis values below this fraction of the largest basis value at the same phase are skipped by the
 # banded projection: they are below double precision's resolution of the sum they belong to.
 _NEGLIGIBLE = 1e-17
+# Evaluation on evenly spaced grids (GaussianBasis._grid_factors): largest exponent of the shared
+# table, and the exponent below which a block's start factor is set to zero.
+_TABLE_SPAN = 150.0
+_START_FLOOR = -400.0
 
 
 def movement_primitives_width(n_basis: int, overlap: float = 0.7) -> float:
@@ -95,6 +99,79 @@ class GaussianBasis:
         """Basis values, shape (n_phases, K); each row sums to one."""
         return self._transposed(_check_phase(phase)).T
 
+    def on_grid(self, n_steps: int) -> np.ndarray:
+        """Basis values (n_steps, K) at phase_grid(n_steps): equal to self(phase_grid(n)), faster.
+
+        An evenly spaced grid needs only a few hundred exponentials instead of n K (see
+        _grid_factors), which is what a controller or a plot asks for.
+        """
+        factors = self._grid_factors(n_steps)
+        if factors is None:
+            return self(phase_grid(n_steps))
+        return self._grid_transposed(n_steps, factors).T
+
+    def product_on_grid(self, n_steps: int, weights: np.ndarray) -> np.ndarray:
+        """self.on_grid(n_steps) @ weights for weights (K, m), without forming the (n, K) values.
+
+        Each block of grid rows is one small product of the shared table with the weights scaled
+        by the block's factors, and the normalization is one division per output row instead of
+        one per basis value. Returns an (n, m) array (a transposed view of an (m, n) one).
+        """
+        w = np.asarray(weights, dtype=float)
+        factors = self._grid_factors(n_steps)
+        if factors is None:
+            return self(phase_grid(n_steps)) @ w
+        start, table = factors  # (nb, K), (K, L)
+        nb, length = start.shape[0], table.shape[1]
+        # rows (j, b) of the left factor: weight j of every basis function, scaled for block b
+        scaled = np.multiply(w.T[:, None, :], start[None, :, :]).reshape(-1, self.n_basis)
+        out = (scaled @ table).reshape(w.shape[1], nb * length)  # (m, padded n), unnormalized
+        out *= 1.0 / (start @ table).reshape(1, -1)  # row sums of the unnormalized basis values
+        return out[:, :int(n_steps)].T
+
+    def _grid_factors(self, n_steps: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """Factors of the unnormalized basis values on phase_grid(n): (start (nb, K), table (K, L)).
+
+        On an evenly spaced grid z = z_b + i delta (block b of L rows),
+        (z - c_k)^2 = (z_b - c_k)^2 - 2 i delta c_k + (terms without k), so up to a factor per
+        row, which normalization cancels, g_k(z) = start[b, k] * table[k, i] with
+        start[b, k] = exp(-(z_b - c_k)^2 / 2h) and table[k, i] = exp(i delta (c_k - mid) / h).
+        L keeps the table's exponents within +-_TABLE_SPAN. start is scaled so that its largest
+        entry per block is 1, and entries below exp(_START_FLOOR) are set to 0: their basis
+        values are below exp(_START_FLOOR + 2 _TABLE_SPAN) (4e-44) of the largest in their row,
+        and the rest stay far above the subnormal range (1e-308), where products are slow.
+        Returns None if a block would have fewer than 2 rows (extremely narrow Gaussians).
+        """
+        n = int(n_steps)
+        if n < 2:
+            raise ValueError(f"a trajectory needs at least 2 steps, got {n_steps}")
+        c = self.center_array
+        delta = 1.0 / (n - 1)
+        mid = 0.5 * (c.max() + c.min())
+        half_spread = max(0.5 * (c.max() - c.min()), delta)
+        longest = 1 + int(_TABLE_SPAN * self.width / (delta * half_spread))
+        if longest < 2:
+            return None
+        length = min(longest, max(16, -(-n // 16)))  # about 16 blocks: a small table, few rows of products
+        nb = -(-n // length)
+        exponent = np.subtract.outer(np.arange(nb) * (length * delta), c)
+        exponent *= exponent
+        exponent *= -0.5 / self.width
+        exponent -= exponent.max(axis=1, keepdims=True)
+        start = np.exp(exponent)
+        start[exponent < _START_FLOOR] = 0.0
+        table = np.exp(np.multiply.outer((c - mid) * (delta / self.width), np.arange(length)))
+        return start, table
+
+    def _grid_transposed(self, n_steps: int, factors: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+        """Normalized basis values as (K, n) on phase_grid(n) from _grid_factors."""
+        start, table = factors
+        k, (nb, length) = self.n_basis, (start.shape[0], table.shape[1])
+        g = np.empty((k, nb, length))
+        np.multiply(start.T[:, :, None], table[:, None, :], out=g)
+        g *= 1.0 / (start @ table)[None, :, :]
+        return g.reshape(k, nb * length)[:, :int(n_steps)]
+
     def _transposed(self, z: np.ndarray) -> np.ndarray:
         """Basis values as (K, n): the long phase axis innermost makes every step a fast stride-1 loop."""
         c = self.center_array
@@ -122,8 +199,17 @@ class GaussianBasis:
 
         Divide by the duration in seconds to get velocities in real time units.
         """
-        psi = self._transposed(_check_phase(phase))  # (K, n)
-        c = self.center_array
+        return self._derivative_of(self._transposed(_check_phase(phase)))
+
+    def derivative_on_grid(self, n_steps: int) -> np.ndarray:
+        """self.derivative(phase_grid(n_steps)), computed from the fast grid values."""
+        factors = self._grid_factors(n_steps)
+        if factors is None:
+            return self.derivative(phase_grid(n_steps))
+        return self._derivative_of(self._grid_transposed(n_steps, factors))
+
+    def _derivative_of(self, psi: np.ndarray) -> np.ndarray:
+        c = self.center_array  # psi: (K, n) basis values
         out = np.subtract(c[:, None], (c @ psi)[None, :])
         out *= psi
         out *= 1.0 / self.width

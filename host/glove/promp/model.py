@@ -97,9 +97,10 @@ class ProMP:
         self.joint_names = None if joint_names is None else [str(n) for n in joint_names]
         self.fit_report = fit_report
         # Basis values on the evenly spaced grids asked for most recently, keyed by (steps, deriv):
-        # a controller or a plot asks for the same grid again and again. Shared with the models
-        # derived by conditioning (same basis), never with others.
-        self._grid_cache: dict[tuple[int, bool], np.ndarray] = {}
+        # a controller or a plot asks for the same grid again and again. ("mean", steps) -> None
+        # marks a grid whose mean was computed once without caching (see mean_trajectory). Shared
+        # with the models derived by conditioning (same basis), never with others.
+        self._grid_cache: dict[tuple, np.ndarray | None] = {}
 
     @property
     def n_basis(self) -> int:
@@ -204,8 +205,7 @@ class ProMP:
         key = (int(steps), deriv)
         values = self._grid_cache.get(key)
         if values is None:
-            z = phase_grid(steps)
-            values = self.basis.derivative(z) if deriv else self.basis(z)
+            values = self.basis.derivative_on_grid(key[0]) if deriv else self.basis.on_grid(key[0])
             values.flags.writeable = False
             if len(self._grid_cache) >= 4:
                 self._grid_cache.pop(next(iter(self._grid_cache)))
@@ -218,6 +218,17 @@ class ProMP:
 
     def mean_trajectory(self, steps: int | np.ndarray = 3001) -> np.ndarray:
         """Mean positions (n, D) at `steps` evenly spaced phases, or at the given phases."""
+        if np.ndim(steps) == 0 and (int(steps), False) not in self._grid_cache:
+            # A grid seen for the first time: the product without the basis matrix is faster than
+            # building it. Asked again, the grid is worth caching (a controller's loop).
+            key = ("mean", int(steps))
+            if key not in self._grid_cache:
+                phase_grid(steps)  # validates steps
+                if len(self._grid_cache) >= 4:
+                    self._grid_cache.pop(next(iter(self._grid_cache)))
+                self._grid_cache[key] = None
+                return self.basis.product_on_grid(int(steps), self._mean_matrix)
+            del self._grid_cache[key]
         return self._values(steps) @ self._mean_matrix
 
     def mean_velocity(self, steps: int | np.ndarray = 3001, duration: float = 15.0) -> np.ndarray:

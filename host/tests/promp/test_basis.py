@@ -79,3 +79,41 @@ def test_resample_keeps_the_trajectory_over_phase():
     assert np.array_equal(resample(demo, 301), demo)
     with pytest.raises(ValueError):
         resample(demo[:1], 10)
+
+
+@pytest.mark.parametrize("k", [1, 3, 20, 30, 100])
+@pytest.mark.parametrize("n", [2, 17, 3000, 10007])
+def test_evenly_spaced_grid_path_equals_direct_evaluation(k, n):
+    basis = GaussianBasis(k)
+    z = phase_grid(n)
+    direct = basis(z)
+    assert np.abs(basis.on_grid(n) - direct).max() <= 1e-13
+    weights = np.random.default_rng(n).standard_normal((k, 13))
+    product = direct @ weights
+    assert np.abs(basis.product_on_grid(n, weights) - product).max() <= 1e-13 * np.abs(product).max()
+    if k > 1:
+        slope = basis.derivative(z)
+        assert np.abs(basis.derivative_on_grid(n) - slope).max() <= 1e-12 * np.abs(slope).max()
+
+
+def test_grid_path_matches_reference_and_handles_custom_and_narrow_bases():
+    t = np.linspace(0, 1, 3001)
+    reference = ReferenceProMP(2, 25)._rbfs_1d_sequence(t.copy()).T
+    assert np.abs(GaussianBasis(25).on_grid(3001) - reference).max() <= 1e-13
+    custom = GaussianBasis(5, width=0.3, centers=(0.9, -0.2, 0.5, 0.1, 1.4))  # unsorted, outside [0, 1]
+    assert np.abs(custom.on_grid(999) - custom(phase_grid(999))).max() <= 1e-14
+    narrow = GaussianBasis(4, width=1e-5)  # blocks would be shorter than 2 rows: direct evaluation
+    assert narrow._grid_factors(101) is None
+    assert np.array_equal(narrow.on_grid(101), narrow(phase_grid(101)))
+    assert np.allclose(narrow.on_grid(101).sum(axis=1), 1.0)
+    with pytest.raises(ValueError):
+        narrow.on_grid(1)
+
+
+def test_basis_on_an_unsorted_phase_array_is_the_permuted_sorted_one():
+    basis = GaussianBasis(30)
+    z = np.random.default_rng(7).uniform(0, 1, 500)
+    order = np.argsort(z)
+    assert np.abs(basis(z)[order] - basis(z[order])).max() <= 1e-15
+    back_and_forth = np.concatenate([phase_grid(50), phase_grid(50)[::-1]])
+    assert np.abs(basis(back_and_forth)[50:] - basis(phase_grid(50))[::-1]).max() <= 1e-15

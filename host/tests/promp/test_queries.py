@@ -157,3 +157,16 @@ def test_variance_queries_never_build_the_trajectory_covariance():
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     assert peak < 40e6  # the dense (13 * 3000)^2 covariance would be 12 GB
+
+
+def test_mean_on_a_new_grid_equals_the_cached_path(promp):
+    steps = 1234
+    first = promp.mean_trajectory(steps)  # product without the basis matrix
+    second = promp.mean_trajectory(steps)  # now cached
+    explicit = promp.mean_trajectory(np.linspace(0, 1, steps))  # the direct evaluation
+    assert (steps, False) in promp._grid_cache
+    assert np.abs(first - explicit).max() <= 1e-13 * np.abs(explicit).max()
+    assert np.abs(second - explicit).max() <= 1e-13 * np.abs(explicit).max()
+    assert np.allclose(promp.mean_trajectory(steps), second, rtol=0, atol=0)
+    with pytest.raises(ValueError):
+        promp.mean_trajectory(1)
