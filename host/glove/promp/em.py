@@ -10,7 +10,9 @@ scatter by s0 around the mean (it keeps Sigma full rank with few demonstrations)
 
 Everything runs on per-demonstration sufficient statistics (A^T A, A^T Y, sum y^2), never on the
 samples, and demonstrations of the same length share their posterior covariance, so an iteration
-costs a few (D K)^3 products per distinct length, whatever the number of samples.
+costs a few (D K)^3 products per distinct length, whatever the number of samples. With few
+demonstrations it costs much less: Sigma then has the form I_D (x) A + U U^T with U of small rank,
+and the E-step needs only K x K and rank x rank factorizations (_LowRankPlusKron).
 
 EM keeps Sigma positive definite (it starts from the regularized ridge estimate, and every update
 adds posterior covariances), so its iterations use the information form. The likelihood of a
@@ -136,28 +138,123 @@ def _iteration_terms(group: DemoGroup, mean: np.ndarray, precision: np.ndarray, 
     return post_mean, post_cov, trace_gp, loglik
 
 
-def fit(groups: list[DemoGroup], mean: np.ndarray, cov: np.ndarray, noise: float, n_joints: int, *,
+@dataclass
+class _LowRankPlusKron:
+    """Sigma = I_D (x) block + low low^T: the form EM keeps while low has few columns.
+
+    The ridge start is a sample covariance (rank N - 1) plus prior_std^2 I, and every M-step adds
+    N_g P_g (a Kronecker block plus rank r) and the scatter of the posterior means (rank N), so
+    with one basis for all joints Sigma stays I_D (x) A + U U^T with r growing by about N per
+    iteration. While r is small every E-step quantity comes from K x K and r x r factorizations
+    instead of (D K)^3 ones.
+    """
+
+    block: np.ndarray  # A, (K, K)
+    low: np.ndarray  # U, (D K, r)
+
+    def dense(self, n_joints: int) -> np.ndarray:
+        cov = self.low @ self.low.T
+        k = self.block.shape[0]
+        idx = np.arange(n_joints)
+        cov.reshape(n_joints, k, n_joints, k)[idx, :, idx, :] += self.block[None]
+        return cov
+
+
+def _chol(a: np.ndarray) -> tuple[np.ndarray, float]:
+    """(lower Cholesky factor, log det) of a symmetric positive definite matrix (LinAlgError if not)."""
+    chol, info = lapack.dpotrf(a, lower=1, clean=1)
+    if info != 0:
+        raise np.linalg.LinAlgError("matrix is not positive definite")
+    return chol, 2.0 * float(np.sum(np.log(np.diag(chol))))
+
+
+def _structured_terms(groups: list[DemoGroup], mean: np.ndarray, cov: _LowRankPlusKron, noise: float,
+                      n_joints: int):
+    """The E-step of every group for Sigma = I_D (x) A + U U^T, by Woodbury and the determinant lemma.
+
+    With B = A^-1 + G / s^2 and H = B^-1 (K x K), the posterior covariance is
+    P = I_D (x) H + Z E Z^T with Z = (I_D (x) H A^-1) U and E^-1 = I + U^T (I_D (x) A^-1 H G / s^2) U,
+    an r x r matrix that is positive definite by construction (no difference of large terms), and
+    log|Sigma| + log|P^-1| = D log|A B| + log|E^-1|. Same values as _iteration_terms.
+    Returns per group (post_mean, trace_gp, loglik, (H, Z R^-T) with E = R^-T R^-1), then
+    (log|Sigma|, tr Sigma^-1) for the prior.
+    """
+    k = cov.block.shape[0]
+    u = cov.low
+    a_inv, logdet_a = spd_inverse(cov.block)
+    y = _block_apply(a_inv, u, n_joints)  # (I (x) A^-1) U
+    cap = y.T @ u  # U^T (I (x) A^-1) U
+    cap[np.diag_indices_from(cap)] += 1.0
+    cap_chol, logdet_cap = _chol(cap)
+    ly = linalg.solve_triangular(cap_chol, y.T, lower=True, check_finite=False)
+    logdet_cov = n_joints * logdet_a + logdet_cap
+    trace_precision = n_joints * float(np.trace(a_inv)) - float(np.sum(ly * ly))
+    out = []
+    for g in groups:
+        b = a_inv + g.gram / noise
+        h, logdet_b = spd_inverse(b)
+        j = a_inv @ h @ g.gram / noise
+        inner = u.T @ _block_apply(0.5 * (j + j.T), u, n_joints)
+        inner[np.diag_indices_from(inner)] += 1.0
+        e_chol, logdet_inner = _chol(inner)
+        z = _block_apply(h @ a_inv, u, n_joints)
+        zr = linalg.solve_triangular(e_chol, z.T, lower=True, check_finite=False).T  # Z R^-T
+        gmean = _block_apply(g.gram, mean[:, None], n_joints)[:, 0]
+        resid = g.rhs - gmean[None, :]
+        ps = (_block_apply(h, resid.T, n_joints) + zr @ (zr.T @ resid.T)).T / noise  # P r / s^2
+        gz = _block_apply(g.gram, zr, n_joints)
+        trace_gp = n_joints * float(np.sum(g.gram * h)) + float(np.sum(zr * gz))
+        rr = g.sq - 2.0 * g.rhs @ mean + mean @ gmean
+        n = g.n_samples * n_joints
+        logdets = n_joints * (logdet_a + logdet_b) + logdet_inner  # log|Sigma| + log|P^-1|
+        loglik = -0.5 * (n * np.log(2.0 * np.pi * noise) + logdets + rr / noise
+                         - np.sum(resid * ps, axis=1) / noise)
+        out.append((mean[None, :] + ps, trace_gp, loglik, (h, zr)))
+    return out, logdet_cov, trace_precision
+
+
+def fit(groups: list[DemoGroup], mean: np.ndarray, cov: np.ndarray | None, noise: float, n_joints: int, *,
         prior_var: float, prior_strength: float, noise_floor: float, max_iter: int = 100,
-        tol: float = 1e-9) -> EMResult:
-    """Run EM from (mean, cov, noise) until the objective's relative gain is below tol."""
+        tol: float = 1e-9, low_rank: np.ndarray | None = None) -> EMResult:
+    """Run EM from (mean, cov, noise) until the objective's relative gain is below tol.
+
+    `low_rank` (D K, r), if given, says cov = prior_var I + low_rank low_rank^T (cov may then be
+    None): EM then keeps the covariance in that structured form while its rank is small (see
+    _LowRankPlusKron), which makes iterations with few demonstrations far cheaper.
+    """
     n_demos = sum(len(g.sq) for g in groups)
     n_total = sum(len(g.sq) * g.n_samples for g in groups) * n_joints
     dk = mean.size
+    k = dk // n_joints
+    structured = None
+    if low_rank is not None:
+        structured = _LowRankPlusKron(prior_var * np.eye(k), np.asarray(low_rank, dtype=float))
+    elif cov is None:
+        raise ValueError("give cov or low_rank")
     result = EMResult(mean, cov, noise)
+    model_cov = cov if structured is None else structured
     previous = -np.inf
     for _ in range(max_iter + 1):
+        if structured is not None and structured.low.shape[1] > dk // 3:
+            cov, structured = structured.dense(n_joints), None  # dense factorizations are cheaper now
         try:
-            precision, logdet_cov = spd_inverse(cov)
-            terms = [_iteration_terms(g, mean, precision, logdet_cov, noise, n_joints) for g in groups]
+            if structured is not None:
+                terms, logdet_cov, trace_precision = _structured_terms(groups, mean, structured, noise,
+                                                                        n_joints)
+            else:
+                precision, logdet_cov = spd_inverse(cov)
+                trace_precision = float(np.trace(precision))
+                terms = [_iteration_terms(g, mean, precision, logdet_cov, noise, n_joints) for g in groups]
+                terms = [(t[0], t[2], t[3], t[1]) for t in terms]
         except np.linalg.LinAlgError:
             # Rounding made an update lose positive definiteness (only conceivable for maximum
             # likelihood on nearly noise-free data): keep the last model, which was valid.
             break
-        objective = float(sum(t[3].sum() for t in terms))
+        objective = float(sum(t[2].sum() for t in terms))
         if prior_strength:
-            objective -= 0.5 * prior_strength * (logdet_cov + prior_var * float(np.trace(precision)))
+            objective -= 0.5 * prior_strength * (logdet_cov + prior_var * trace_precision)
         result.objective.append(objective)
-        result.mean, result.cov, result.noise_var = mean, cov, noise
+        result.mean, model_cov, result.noise_var = mean, (cov if structured is None else structured), noise
         if objective - previous <= tol * abs(objective):
             result.converged = True
             break
@@ -168,17 +265,26 @@ def fit(groups: list[DemoGroup], mean: np.ndarray, cov: np.ndarray, noise: float
         post_means = np.concatenate([t[0] for t in terms])
         new_mean = post_means.mean(axis=0)
         centered = post_means - new_mean
-        scatter = centered.T @ centered
-        for g, t in zip(groups, terms):
-            scatter += len(g.sq) * t[1]
-        scatter[np.diag_indices(dk)] += prior_strength * prior_var
-        new_cov = scatter / (n_demos + prior_strength)
-        new_cov = 0.5 * (new_cov + new_cov.T)
+        scale = n_demos + prior_strength
+        if structured is not None:
+            block = prior_strength * prior_var * np.eye(k)
+            for g, t in zip(groups, terms):
+                block += len(g.sq) * t[3][0]
+            low = np.hstack([centered.T] + [np.sqrt(len(g.sq)) * t[3][1] for g, t in zip(groups, terms)])
+            structured = _LowRankPlusKron(0.5 * (block + block.T) / scale, low / np.sqrt(scale))
+        else:
+            scatter = centered.T @ centered
+            for g, t in zip(groups, terms):
+                scatter += len(g.sq) * t[3]
+            scatter[np.diag_indices(dk)] += prior_strength * prior_var
+            new_cov = scatter / scale
+            cov = 0.5 * (new_cov + new_cov.T)
         sse = 0.0
         for g, t in zip(groups, terms):
             m = t[0]
             gm = _block_apply(g.gram, m.T, n_joints).T  # G m_i, (n_g, DK)
             sse += float(np.sum(g.sq - 2.0 * np.sum(g.rhs * m, axis=1) + np.sum(m * gm, axis=1)))
-            sse += len(g.sq) * t[2]  # + tr(G P): the posterior spread of the weights
-        mean, cov, noise = new_mean, new_cov, max(sse / n_total, noise_floor)
+            sse += len(g.sq) * t[1]  # + tr(G P): the posterior spread of the weights
+        mean, noise = new_mean, max(sse / n_total, noise_floor)
+    result.cov = model_cov.dense(n_joints) if isinstance(model_cov, _LowRankPlusKron) else model_cov
     return result

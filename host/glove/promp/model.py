@@ -168,8 +168,8 @@ class ProMP:
         if not np.all(np.isfinite(w)):
             raise ValueError("the regression gave non-finite weights: raise `ridge` or lower n_basis")
         mean = w.mean(axis=0)
+        centered = w - mean
         if n_demos > 1:
-            centered = w - mean
             cov = centered.T @ centered / (n_demos - 1)
         elif prior_std > 0:
             cov = np.zeros((mean.size, mean.size))
@@ -183,9 +183,11 @@ class ProMP:
         noise = max(sse / n_total, noise_floor)
         report = FitReport("ridge", n_demos, float(ridge), float(prior_std))
         if method == "em":
+            # The start is cov = prior_std^2 I + centered^T centered / (N - 1): EM keeps that form.
+            low_rank = centered.T / np.sqrt(max(n_demos - 1, 1))
             result = em.fit(groups, mean, cov, noise, n_joints, prior_var=prior_std**2,
                             prior_strength=float(prior_strength), noise_floor=noise_floor,
-                            max_iter=max_iter, tol=tol)
+                            max_iter=max_iter, tol=tol, low_rank=low_rank)
             mean, cov, noise = result.mean, result.cov, result.noise_var
             report = FitReport("em", n_demos, float(ridge), float(prior_std), float(prior_strength),
                                max(len(result.objective) - 1, 0), tuple(result.objective))

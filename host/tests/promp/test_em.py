@@ -79,3 +79,30 @@ def test_factor_handles_singular_covariances():
     cov = np.outer(v, v)
     lfac = em.factor(cov)
     assert np.allclose(lfac @ lfac.T, cov)
+
+
+@pytest.mark.parametrize("n_demos,vary,strength", [(2, False, 1.0), (3, True, 1.0), (6, False, 0.0), (1, False, 1.0),
+                                                   (30, True, 1.0)])
+def test_structured_em_equals_dense_em(n_demos, vary, strength):
+    """EM on I_D (x) A + U U^T (few demos) gives the dense iteration's models and objective."""
+    from glove.promp.model import _statistics
+    demos = make_demos(n_demos, 4, 90, seed=16, vary_lengths=vary, noise=0.05)
+    basis = GaussianBasis(7)
+    groups, d = _statistics(demos, basis, None, 1e-12)
+    start = ProMP.fit(demos, basis=basis, prior_std=0.0) if n_demos > 1 else None
+    mean = start.weight_mean if start else ProMP.fit(demos, basis=basis).weight_mean
+    sample_cov = start.weight_cov if start else np.zeros((mean.size, mean.size))
+    vals, vecs = np.linalg.eigh(sample_cov)  # a factor of the rank N - 1 sample covariance
+    keep = vals > 1e-14 * max(vals.max(), 1e-300)
+    low = vecs[:, keep] * np.sqrt(vals[keep])
+    prior_var = 0.05**2
+    kw = dict(prior_var=prior_var, prior_strength=strength, noise_floor=1e-12, max_iter=12, tol=-np.inf)
+    dense = em.fit(groups, mean, sample_cov + prior_var * np.eye(mean.size), 0.01, d, **kw)
+    fast = em.fit(groups, mean, None, 0.01, d, low_rank=low, **kw)
+    assert len(fast.objective) == len(dense.objective) == 13
+    assert np.abs(np.subtract(fast.objective, dense.objective)).max() <= 1e-11 * np.abs(dense.objective).max()
+    assert np.abs(fast.cov - dense.cov).max() <= 1e-11 * np.abs(dense.cov).max()
+    assert np.abs(fast.mean - dense.mean).max() <= 1e-11 * np.abs(dense.mean).max()
+    assert fast.noise_var == pytest.approx(dense.noise_var, rel=1e-11)
+    with pytest.raises(ValueError):
+        em.fit(groups, mean, None, 0.01, d, **kw)
