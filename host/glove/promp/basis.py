@@ -235,10 +235,17 @@ class SampledBasis:
     below double precision of the sums they belong to).
     """
 
-    def __init__(self, basis: GaussianBasis, phase: np.ndarray, banded: bool = True) -> None:
-        """`banded=False` skips setting up the banded product: worth it only for several demos."""
-        self.phase = _check_phase(phase)
-        vt = basis._transposed(self.phase)  # A^T, (K, n), C-contiguous
+    def __init__(self, basis: GaussianBasis, phase: np.ndarray | int, banded: bool = True) -> None:
+        """`phase`: the phases, or n for phase_grid(n) (evaluated faster, see GaussianBasis.on_grid).
+
+        `banded=False` skips setting up the banded product: worth it only for several demos.
+        """
+        if np.ndim(phase) == 0:
+            self.phase = phase_grid(phase)
+            vt = basis.on_grid(int(phase)).T  # A^T, (K, n), a view with padded rows
+        else:
+            self.phase = _check_phase(phase)
+            vt = basis._transposed(self.phase)  # A^T, (K, n), C-contiguous
         self.values = vt.T  # A, (n, K)
         self._vt = vt
         k, n = vt.shape
@@ -249,8 +256,8 @@ class SampledBasis:
         if banded and n_blocks >= 2 and k >= 8:
             n_main = n_blocks * block
             main = vt[:, :n_main].reshape(k, n_blocks, block)
-            significant = vt[:, :n_main] > _NEGLIGIBLE * vt[:, :n_main].max(axis=0)
-            active = significant.reshape(k, n_blocks, block).any(axis=2).T  # (n_blocks, K)
+            significant = main > _NEGLIGIBLE * main.max(axis=0)[None]
+            active = significant.any(axis=2).T  # (n_blocks, K)
             lo = active.argmax(axis=1)
             hi = k - active[:, ::-1].argmax(axis=1)
             width = int((hi - lo).max())
@@ -268,17 +275,37 @@ class SampledBasis:
         """(sum of y^2, A^T y) for every (n, D) array; stops at the first non-finite sum of squares.
 
         The sum of squares comes first: NaN and inf propagate through it, so it doubles as a
-        one-pass finiteness check, and it brings y into cache for the product.
-        Returns sq (N,) and rhs (N, K, D); after a non-finite sq the remaining entries are undefined.
+        one-pass finiteness check, and it brings y into cache for the product. The banded
+        products of all arrays go into one buffer, so that their sums over overlapping blocks are
+        one matrix product for all of them instead of one per array.
+        Returns sq (N,) and rhs (N, D K), joint-major (rhs[i, d K + k] = (A^T y_i)[k, d]); after a
+        non-finite sq the remaining entries are undefined.
         """
-        sq = np.full(len(arrays), np.nan)
-        rhs = np.empty((len(arrays), self.values.shape[1], arrays[0].shape[1]))
+        count, k, d = len(arrays), self.values.shape[1], arrays[0].shape[1]
+        sq = np.full(count, np.nan)
+        if self._blocks is None:
+            rhs = np.empty((count, d, k))
+            for j, y in enumerate(arrays):
+                sq[j] = np.vdot(y, y)
+                if not np.isfinite(sq[j]):
+                    break
+                np.matmul(y.T, self.values, out=rhs[j])
+            return sq, rhs.reshape(count, d * k)
+        nb, width, block = self._blocks.shape
+        parts = np.zeros((nb, width, count, d))  # block b's products for array j: parts[b, :, j]
+        n_main = self._n_main
+        tail = np.zeros((count, k, d)) if n_main < self.values.shape[0] else None
         for j, y in enumerate(arrays):
             sq[j] = np.vdot(y, y)
             if not np.isfinite(sq[j]):
                 break
-            rhs[j] = self.project(y)
-        return sq, rhs
+            np.matmul(self._blocks, y[:n_main].reshape(nb, block, d), out=parts[:, :, j, :])
+            if tail is not None:
+                np.matmul(self._tail_t, y[n_main:], out=tail[j])
+        out = parts.reshape(nb * width, count * d).T @ self._scatter.T  # (N D, K)
+        if tail is not None:
+            out += tail.transpose(0, 2, 1).reshape(count * d, k)
+        return sq, out.reshape(count, d * k)
 
     def project(self, y: np.ndarray) -> np.ndarray:
         """A^T y for y of shape (n, D) or a stack (N, n, D): the regression's right-hand side."""

@@ -87,9 +87,28 @@ class ProMP:
             raise ValueError("weight mean and covariance must be finite")
         if not (np.isfinite(noise_var) and noise_var >= 0):
             raise ValueError(f"noise_var must be >= 0, got {noise_var}")
+        self._assign(basis, mean, 0.5 * (cov + cov.T), noise_var, joint_names, fit_report)
+
+    @classmethod
+    def _estimated(cls, basis: GaussianBasis, mean: np.ndarray, cov: np.ndarray, noise_var: float,
+                   joint_names: Sequence[str] | None, fit_report: FitReport) -> "ProMP":
+        """A model from an estimator whose covariance is symmetric by construction.
+
+        Skips the symmetrization of __init__ (a transposed pass over (D K)^2 entries, which
+        would return the same matrix); finiteness is still checked.
+        """
+        if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(cov))):
+            raise ValueError("the estimate is not finite (demonstration values too large?)")
+        promp = cls.__new__(cls)
+        promp._assign(basis, mean, cov, noise_var, joint_names, fit_report)
+        return promp
+
+    def _assign(self, basis: GaussianBasis, mean: np.ndarray, cov: np.ndarray, noise_var: float,
+                joint_names: Sequence[str] | None, fit_report: FitReport | None) -> None:
+        k = basis.n_basis
         self.basis = basis
         self.weight_mean = mean
-        self.weight_cov = 0.5 * (cov + cov.T)
+        self.weight_cov = cov
         self.noise_var = float(noise_var)
         self.n_joints = mean.size // k
         if joint_names is not None and len(joint_names) != self.n_joints:
@@ -160,8 +179,8 @@ class ProMP:
                 raise ValueError("the basis functions are linearly dependent on these samples "
                                  "(too wide for n_basis, or too few samples): raise `ridge`") from None
             inv = linalg.cho_solve(chol, np.eye(k), check_finite=False)
-            w = np.matmul(g.rhs.reshape(-1, n_joints, k), inv).reshape(-1, n_joints * k)
-            gw = em._block_apply(g.gram, w.T, n_joints).T
+            w = (g.rhs.reshape(-1, k) @ inv).reshape(-1, n_joints * k)  # every (demo, joint) at once
+            gw = (w.reshape(-1, k) @ g.gram).reshape(w.shape)  # (I_D (x) A^T A) w_i
             sse += float(np.sum(np.maximum(g.sq - 2 * np.sum(g.rhs * w, 1) + np.sum(w * gw, 1), 0)))
             weights.append(w)
         w = np.concatenate(weights)
@@ -191,7 +210,9 @@ class ProMP:
             mean, cov, noise = result.mean, result.cov, result.noise_var
             report = FitReport("em", n_demos, float(ridge), float(prior_std), float(prior_strength),
                                max(len(result.objective) - 1, 0), tuple(result.objective))
-        return cls(basis, mean, cov, noise, joint_names=joint_names, fit_report=report)
+        if joint_names is not None and len(joint_names) != n_joints:
+            raise ValueError(f"{len(joint_names)} joint names for {n_joints} joints")
+        return cls._estimated(basis, mean, cov, noise, joint_names, report)
 
     # ------------------------------------------------------------------ trajectories
     def _phase(self, steps: int | np.ndarray) -> np.ndarray:
@@ -472,11 +493,11 @@ def _statistics(demos, basis: GaussianBasis, times, ridge: float) -> tuple[list[
         groups.setdefault(key, (z, []))[1].append(i)
     result = []
     for key, (z, members) in groups.items():
-        sampled = SampledBasis(basis, phase_grid(key) if z is None else z, banded=len(members) >= 4)
+        sampled = SampledBasis(basis, key if z is None else z, banded=len(members) >= 4)
         if stacked is not None and len(groups) == 1:
             y = stacked
             sq = np.einsum("nij,nij->n", y, y)
-            rhs = sampled.project(y)  # (N, K, D)
+            rhs = sampled.project(y).transpose(0, 2, 1).reshape(len(members), -1)  # (N, D K)
         else:
             sq, rhs = sampled.project_many([np.asarray(arrays[i], dtype=float) for i in members])
         if not np.all(np.isfinite(sq)):
@@ -486,6 +507,5 @@ def _statistics(demos, basis: GaussianBasis, times, ridge: float) -> tuple[list[
                     raise ValueError(f"demonstration {i} has a NaN or infinite value at sample "
                                      f"{bad[0][0]}, joint {bad[0][1]}")
             raise ValueError("demonstration values are too large (their squares overflow)")
-        result.append(em.DemoGroup(sampled.gram, rhs.transpose(0, 2, 1).reshape(len(members), -1),
-                                   sq, len(sampled.phase)))
+        result.append(em.DemoGroup(sampled.gram, rhs, sq, len(sampled.phase)))
     return result, n_joints

@@ -145,3 +145,30 @@ def test_identical_demonstrations_give_finite_results_everywhere():
         promp.condition(0.5, np.zeros(3), std=0.1)
     loose = promp.condition(0.5, np.zeros(3), std=0.1, within_std=False)  # the plain update: no move
     assert np.allclose(loose.mean_trajectory(50), promp.mean_trajectory(50))
+
+
+@pytest.mark.parametrize("n_demos,method", [(1, "ridge"), (2, "ridge"), (12, "ridge"), (2, "em"), (40, "em")])
+def test_fitted_covariance_is_exactly_symmetric(n_demos, method):
+    """fit skips __init__'s symmetrization: its estimators must produce symmetric matrices."""
+    demos = make_demos(n_demos, 5, 120, seed=9)
+    promp = ProMP.fit(demos, 9, method=method, max_iter=5)
+    assert np.array_equal(promp.weight_cov, promp.weight_cov.T)
+    rebuilt = ProMP(promp.basis, promp.weight_mean, promp.weight_cov, promp.noise_var)
+    assert np.array_equal(rebuilt.weight_cov, promp.weight_cov)
+    with pytest.raises(ValueError, match="joint names"):
+        ProMP.fit(demos, 9, joint_names=["a", "b"])
+
+
+def test_banded_statistics_equal_the_dense_products():
+    """The fit's banded A^T y (one product for all demos) against A^T y, with and without a tail."""
+    from glove.promp.basis import SampledBasis
+    for n in (3000, 3011):
+        demos = make_demos(6, 4, n, seed=10)
+        sampled = SampledBasis(GaussianBasis(20), n)
+        assert sampled._blocks is not None
+        sq, rhs = sampled.project_many(demos)
+        dense = np.stack([(sampled.values.T @ y).T.ravel() for y in demos])
+        assert np.abs(rhs - dense).max() <= 1e-13 * np.abs(dense).max()
+        assert np.allclose(sq, [np.vdot(y, y) for y in demos], rtol=1e-15)
+        plain = SampledBasis(GaussianBasis(20), n, banded=False).project_many(demos)[1]
+        assert np.abs(plain - dense).max() <= 1e-13 * np.abs(dense).max()
