@@ -189,13 +189,14 @@ class ProMP:
         mean = w.mean(axis=0)
         centered = w - mean
         if n_demos > 1:
-            cov = centered.T @ centered / (n_demos - 1)
+            scaled = centered / np.sqrt(n_demos - 1)  # scale the N x DK factor, not the DK x DK product
+            cov = scaled.T @ scaled
         elif prior_std > 0:
             cov = np.zeros((mean.size, mean.size))
         else:
             raise ValueError("one demonstration has no spread: give prior_std > 0 to get a "
                              "covariance (prior_std^2 I), or record more demonstrations")
-        cov[np.diag_indices_from(cov)] += prior_std**2
+        cov.flat[::cov.shape[0] + 1] += prior_std**2
         n_total = sum(len(g.sq) * g.n_samples for g in groups) * n_joints
         scale = sum(float(g.sq.sum()) for g in groups) / n_total
         noise_floor = 1e-12 * max(scale, 1.0)
@@ -203,7 +204,7 @@ class ProMP:
         report = FitReport("ridge", n_demos, float(ridge), float(prior_std))
         if method == "em":
             # The start is cov = prior_std^2 I + centered^T centered / (N - 1): EM keeps that form.
-            low_rank = centered.T / np.sqrt(max(n_demos - 1, 1))
+            low_rank = scaled.T if n_demos > 1 else centered.T
             result = em.fit(groups, mean, cov, noise, n_joints, prior_var=prior_std**2,
                             prior_strength=float(prior_strength), noise_floor=noise_floor,
                             max_iter=max_iter, tol=tol, low_rank=low_rank)
