@@ -502,10 +502,12 @@ static void noop_sleep(avr_t *avr, avr_cycle_count_t how_long)
 }
 
 /* simavr's run callback executes one instruction, then walks the cycle timers, then looks at the
- * interrupts, for every instruction. This one runs straight-line code (no timer due, no interrupt
- * to look at, still running) in a tight loop and does the rest exactly as simavr 1.6's
- * avr_callback_run_raw: the same instructions at the same cycles, a third faster. */
-static void fast_run(avr_t *avr)
+ * interrupts, for every instruction. run_slice(avr, 1) runs straight-line code (no timer due, no
+ * interrupt to look at, still running) in a tight loop and does the rest as simavr 1.6's
+ * avr_callback_run_raw, a third faster; run_slice(avr, 0) is the same one instruction at a time,
+ * the reference the tests hold the tight loop to (GLOVESIM_STEP_RUN=1). One difference from
+ * simavr's own loop, on purpose (below): a sleep ends at the cycle of the timer that ends it. */
+static inline void run_slice(avr_t *avr, int tight)
 {
 	avr_flashaddr_t new_pc = avr->pc;
 	if (avr->state == cpu_Running) {
@@ -515,7 +517,7 @@ static void fast_run(avr_t *avr)
 				profile[avr->pc >> 1]++; /* pc is a byte address; words are what nm lists x2 */
 			new_pc = avr_run_one(avr);
 			avr_cycle_timer_slot_p next = avr->cycle_timers.timer;
-			if (avr->state != cpu_Running || avr->interrupt_state ||
+			if (!tight || avr->state != cpu_Running || avr->interrupt_state ||
 			    (next && avr->cycle >= next->when))
 				break;
 			avr->pc = new_pc;
@@ -528,12 +530,22 @@ static void fast_run(avr_t *avr)
 			avr->state = cpu_Done; /* asleep with interrupts off: nothing can ever wake it */
 			return;
 		}
-		avr->sleep(avr, sleep);
-		avr->cycle += 1 + sleep;
+		/* To the next timer's cycle exactly. simavr 1.6 adds one cycle more, and so each time a
+		 * sleep was cut short by one of our slice ends the wake-up came a cycle later: lock-step
+		 * runs of the same length, cut into different advances, drifted apart. (At least one
+		 * cycle, so that time always moves on.) */
+		if (sleep == 0)
+			sleep = 1;
+		avr->sleep(avr, sleep - 1);
+		avr->cycle += sleep;
 	}
 	if ((avr->state == cpu_Running || avr->state == cpu_Sleeping) && avr->interrupt_state)
 		avr_service_interrupts(avr);
 }
+
+static void fast_run(avr_t *avr) { run_slice(avr, 1); }
+
+static void step_run(avr_t *avr) { run_slice(avr, 0); }
 
 gs_t *gs_create(const char *elf_path, uint32_t frequency, char *err, size_t errlen)
 {
@@ -568,7 +580,11 @@ gs_t *gs_create(const char *elf_path, uint32_t frequency, char *err, size_t errl
 	avr->frequency = g->frequency;
 	avr->vcc = avr->avcc = avr->aref = BOARD_MILLIVOLTS;
 	avr->sleep = noop_sleep;
-	if (!getenv("GLOVESIM_SIMAVR_RUN")) /* the stock loop, to check that fast_run changes nothing */
+	/* GLOVESIM_SIMAVR_RUN=1: simavr's stock loop (the speed baseline of the bench);
+	 * GLOVESIM_STEP_RUN=1: ours one instruction at a time (the tests' reference for fast_run). */
+	if (getenv("GLOVESIM_STEP_RUN"))
+		avr->run = step_run;
+	else if (!getenv("GLOVESIM_SIMAVR_RUN"))
 		avr->run = fast_run;
 	avr->log = LOG_ERROR;
 	pthread_mutex_init(&g->lock, NULL);

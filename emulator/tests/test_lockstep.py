@@ -68,12 +68,13 @@ def test_timer1_interrupt_is_traced_at_350_hz(emu):
     assert abs(np.median(period) - 5714 * 8) <= 2   # 5714 ticks of 0.5 us, in 16 MHz cycles
 
 
-def test_fast_run_loop_matches_simavrs_own(emu, monkeypatch):
-    """The harness runs straight-line code in its own loop (harness.c fast_run); simavr's stock
-    loop must give the very same run, event for event."""
-    monkeypatch.setenv("GLOVESIM_SIMAVR_RUN", "1")
+def test_fast_run_loop_matches_one_instruction_at_a_time(emu, monkeypatch):
+    """The harness runs straight-line code in a tight loop (harness.c run_slice); the same loop
+    stepping one instruction at a time, as simavr's stock loop does, must give the very same run,
+    event for event. (simavr's own loop itself ends every sleep one cycle late, see harness.c.)"""
+    monkeypatch.setenv("GLOVESIM_STEP_RUN", "1")
     stock = Emulator(emu.elf)
-    monkeypatch.delenv("GLOVESIM_SIMAVR_RUN")
+    monkeypatch.delenv("GLOVESIM_STEP_RUN")
     try:
         for e in (emu, stock):
             e.set_flex(0, signals.Ramp(1000, 4000, 0.2))

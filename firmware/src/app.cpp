@@ -126,7 +126,7 @@ static void app_commands(void) {
 static void app_frame(void) {
   sampler_sample sample;
   uint8_t count;
-  if (!sampler_peek(&sample, &count)) return;
+  if (!sampler_peek(&sample, app_frame_started ? app_frame_next : 0, &count)) return;
   uint8_t piece[PROTOCOL_FRAME_OFFSET_READINGS];
   if (!app_frame_started) {
     app_frame_started = true;
@@ -150,13 +150,6 @@ static void app_frame(void) {
   if (app_frame_sending) board_uart_append(piece, protocol_frame_end(&app_frame_writer, piece));
   app_frame_started = false;
   sampler_release();
-}
-
-/* True if the scan has got further than its frame. */
-static bool app_frame_due(void) {
-  int8_t progress = sampler_progress();
-  if (progress < 0) return false;
-  return !app_frame_started || (uint8_t)progress > app_frame_next;
 }
 
 void app_init(uint8_t reset_causes, uint32_t now_us) {
@@ -184,12 +177,9 @@ void app_init(uint8_t reset_causes, uint32_t now_us) {
 }
 
 void app_poll(uint32_t now_us) {
-  /* The loop wakes on every interrupt, most of them (one per byte sent) with nothing for it to do:
-   * go back to sleep at once unless there is work or the safety timeout has run out. */
-  if (app_reply_len == 0 && !app_frame_due() && !board_uart_rx_pending() &&
-      !safety_due(now_us, motors_any_on())) {
-    return;
-  }
+  /* The board runs a pass only when an interrupt brought work or app_has_work() said so
+   * (board_avr.h), so there is no "anything to do?" check here: each step below is cheap when it
+   * has nothing to do. */
 
   /* The safety check first: before the frame, whose encoding would delay the switch-off by tens of
    * microseconds, and before the commands, since a motor command in the very millisecond the
@@ -202,6 +192,7 @@ void app_poll(uint32_t now_us) {
 }
 
 bool app_has_work(void) {
-  /* A reply waiting for TX room is no work: the UART's interrupt wakes the loop when room appears. */
-  return app_frame_due() || (app_reply_len == 0 && board_uart_rx_pending());
+  /* The board wakes the loop by itself for sampling instants, readings, received bytes and the
+   * safety deadline. What no interrupt announces: a reply that waited for TX room and now fits. */
+  return app_reply_len != 0 && board_uart_room(app_reply_len);
 }

@@ -25,7 +25,9 @@ void app_init(uint8_t reset_causes, uint32_t now_us);
 /* One pass of the main loop at time now_us (board_micros()). */
 void app_poll(uint32_t now_us);
 
-/* True if app_poll() has something to do right now (the board must not sleep). */
+/* True if app_poll() has something to do right now that no interrupt announces (the board must not
+ * sleep): a reply that waited for TX room and now fits. The board wakes the loop by itself for
+ * sampling instants, readings, received bytes and the safety deadline (board_avr.h). */
 bool app_has_work(void);
 
 /* State the tests and INFO/STATUS read. */

@@ -36,6 +36,9 @@ void board_pwm_write(uint8_t motor, uint8_t duty);
  * room for all len bytes: a message is never torn. Never blocks. */
 bool board_uart_write(const uint8_t *data, uint8_t len);
 
+/* True if a message of len bytes would fit in the TX ring now. */
+bool board_uart_room(uint8_t len);
+
 /* Open a message of len bytes that is written in pieces with board_uart_append() (a sample frame,
  * while its scan runs): its room is taken now, and the UART sends each piece as soon as it is
  * appended. Returns false, and takes nothing, if there is no room (or a message is already open).

@@ -63,6 +63,15 @@ uint8_t board_reset_causes(void) {
   return causes;
 }
 
+/* ---- work for the main loop -------------------------------------------------------------------
+ * Set by the interrupts that can give the main loop something to do: a sampling instant
+ * (TIMER1_COMPA), a channel's reading (ADC), a received byte (USART0_RX) and the wake-up deadline
+ * (TIMER0_COMPB). The others wake the core as well: a byte sent (USART0_UDRE, ~6650 a second at
+ * 350 Hz) and Timer0's overflow for micros() (977 a second); for those board_idle() goes straight
+ * back to sleep instead of running a pass of the main loop for nothing. Shared: set by those ISRs,
+ * cleared by board_idle() with interrupts off. */
+static volatile uint8_t board_work;
+
 /* ---- clock and interrupts --------------------------------------------------------------------- */
 /* The Arduino core's micros(): Timer0's overflow count and counter, 4 us steps, from the crystal.
  * (millis() would do for a clock, but it counts 1.024 ms overflows in whole milliseconds, so a
@@ -70,8 +79,8 @@ uint8_t board_reset_causes(void) {
 uint32_t board_micros(void) { return micros(); }
 
 /* The wake-up: Timer0's compare B, at the phase of the deadline in Timer0's 1.024 ms cycle. It fires
- * once per cycle until the deadline has come, then switches itself off; every firing wakes the main
- * loop, and the one at the deadline finds the timeout run out. Timer0 runs in fast PWM mode (the
+ * once per cycle until the deadline has come, then switches itself off and gives the main loop work:
+ * its pass finds the timeout run out. Timer0 runs in fast PWM mode (the
  * core's setup), where OCR0B takes a new value at the next overflow: hence the 1.1 ms minimum lead
  * in board.h. The compare output stays disconnected (COM0B = 0): pin D4 is not touched.
  * Shared with TIMER0_COMPB: board_wake_us (the main loop writes it with the interrupt off). */
@@ -89,7 +98,10 @@ void board_wake_at(uint32_t us) {
 }
 
 ISR(TIMER0_COMPB_vect) {
-  if ((int32_t)(micros() - board_wake_us) >= 0) TIMSK0 &= (uint8_t)~_BV(OCIE0B);
+  if ((int32_t)(micros() - board_wake_us) >= 0) {
+    TIMSK0 &= (uint8_t)~_BV(OCIE0B);
+    board_work = 1;
+  }
 }
 
 uint8_t board_irq_save(void) {
@@ -200,12 +212,14 @@ uint32_t board_timer_restart(uint32_t ticks) {
 ISR(TIMER1_COMPA_vect) {
   if (!board_chunked) {
     sampler_on_tick(); /* every compare match is an instant: straight to the scan start */
+    board_work = 1;    /* the frame's header */
     return;
   }
   uint32_t counted = board_counted + OCR1A + 1;
   if (counted >= board_period) {
     counted = 0;
     sampler_on_tick();
+    board_work = 1;
   }
   board_counted = counted;
   board_timer_load();
@@ -260,7 +274,10 @@ ISR(ADC_vect) {
     ADCSRA = BOARD_ADCSRA_ON | _BV(ADSC);
   }
   /* The channel's last conversion is its reading; the main loop puts it in the frame at once. */
-  if (conv % CONFIG_ADC_CONVERSIONS_PER_CHANNEL == 0) sampler_on_reading(channel, value);
+  if (conv % CONFIG_ADC_CONVERSIONS_PER_CHANNEL == 0) {
+    sampler_on_reading(channel, value);
+    board_work = 1;
+  }
 }
 
 /* ---- UART0 ------------------------------------------------------------------------------------
@@ -291,6 +308,8 @@ bool board_uart_write(const uint8_t *data, uint8_t len) {
   return true;
 }
 
+bool board_uart_room(uint8_t len) { return ring_free(&board_tx) >= len; }
+
 bool board_uart_open(uint8_t len) { return ring_open(&board_tx, len); }
 
 void board_uart_append(const uint8_t *data, uint8_t len) {
@@ -318,6 +337,7 @@ ISR(USART0_RX_vect) {
   if (board_rx_lost != 0 || !ring_put(&board_rx, byte)) {
     if (board_rx_lost != UINT16_MAX) board_rx_lost = board_rx_lost + 1;
   }
+  board_work = 1;
 }
 
 ISR(USART0_UDRE_vect) {
@@ -358,16 +378,19 @@ ISR(WDT_vect) {
 void board_watchdog_feed(void) { wdt_reset(); }
 
 void board_idle(bool (*has_work)(void)) {
-  set_sleep_mode(SLEEP_MODE_IDLE);
-  cli();
-  if (has_work()) {
-    sei();
-    return;
+  for (;;) {
+    cli();
+    if (board_work || has_work()) {
+      board_work = 0; /* what set it is handled by the pass that follows; later ones set it again */
+      sei();
+      return;
+    }
+    sei(); /* the instruction after sei runs before any interrupt: no wake-up is missed */
+    sleep_cpu(); /* idle mode, enabled once in board_init(): this is the firmware's only sleep */
+    /* Woken by an interrupt that may have brought no work. Waiting here is still the main loop
+     * coming round (a stuck pass never gets here), and Timer0's overflow wakes it every 1.024 ms. */
+    board_watchdog_feed();
   }
-  sleep_enable();
-  sei(); /* the instruction after sei runs before any interrupt: no wake-up is missed */
-  sleep_cpu();
-  sleep_disable();
 }
 
 void board_init(void) {
@@ -387,5 +410,9 @@ void board_init(void) {
   TIMSK1 = 0;
   TCCR2B = 0;
   TCCR5B = 0;
+  /* Idle sleep, enabled once: board_idle() is the only place with a sleep instruction, and it
+   * runs some ten thousand times a second (setting and clearing SE around each would double it). */
+  set_sleep_mode(SLEEP_MODE_IDLE);
+  sleep_enable();
   sei();
 }

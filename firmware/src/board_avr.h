@@ -12,7 +12,9 @@ void board_init(void);
 uint8_t board_reset_causes(void);
 void board_watchdog_start(void);
 void board_watchdog_feed(void);
-/* Idle-sleep until the next interrupt unless has_work() says there is work. */
+/* Idle-sleep until an interrupt brings the main loop work (a sampling instant, a reading, a received
+ * byte, the wake-up deadline) or has_work() says there is some no interrupt announces; return at
+ * once if either is so already. Feeds the watchdog while it waits. */
 void board_idle(bool (*has_work)(void));
 
 #endif /* BOARD_AVR_H */

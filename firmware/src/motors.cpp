@@ -5,6 +5,7 @@
 #include "protocol_defs.h"
 
 static uint8_t motors_values[PROTOCOL_MOTORS];
+static uint8_t motors_on; /* bit i set while motors_values[i] != 0: every main loop pass asks */
 static uint8_t motors_dead;
 
 uint8_t motors_map(uint8_t v, uint8_t d) {
@@ -16,7 +17,14 @@ uint8_t motors_map(uint8_t v, uint8_t d) {
   return (uint8_t)(d + ((x + (x >> 8) + 1) >> 8));
 }
 
-static void motors_drive(uint8_t i) { board_pwm_write(i, motors_map(motors_values[i], motors_dead)); }
+static void motors_drive(uint8_t i) {
+  if (motors_values[i]) {
+    motors_on |= (uint8_t)(1u << i);
+  } else {
+    motors_on &= (uint8_t)~(1u << i);
+  }
+  board_pwm_write(i, motors_map(motors_values[i], motors_dead));
+}
 
 static uint8_t motors_clamp(uint16_t v) { return v > PROTOCOL_PWM_MAX ? PROTOCOL_PWM_MAX : (uint8_t)v; }
 
@@ -45,12 +53,7 @@ void motors_stop(void) {
   }
 }
 
-bool motors_any_on(void) {
-  for (uint8_t i = 0; i < PROTOCOL_MOTORS; i++) {
-    if (motors_values[i]) return true;
-  }
-  return false;
-}
+bool motors_any_on(void) { return motors_on != 0; }
 
 uint8_t motors_value(uint8_t i) { return i < PROTOCOL_MOTORS ? motors_values[i] : 0; }
 

@@ -42,16 +42,22 @@ bool ring_open(ring *r, uint8_t len) {
 }
 
 void ring_append(ring *r, const uint8_t *data, uint8_t len) {
+  /* Locals: the buffer is volatile, so through r every field would be reloaded for every byte. */
+  uint8_t left = r->open_left;
+  if (len > left) len = left;
+  left = (uint8_t)(left - len);
+  volatile uint8_t *buf = r->buf;
+  uint8_t mask = r->mask;
   uint8_t fill = r->fill;
-  while (len-- && r->open_left != 0) {
-    r->buf[fill] = *data++;
-    fill = (uint8_t)((fill + 1) & r->mask);
-    r->open_left--;
+  while (len--) {
+    buf[fill] = *data++;
+    fill = (uint8_t)((fill + 1) & mask);
   }
   r->fill = fill;
+  r->open_left = left;
   /* The appended bytes are in place: let the consumer have them, and once the message is complete,
    * whatever was queued behind it too. */
-  r->commit = r->open_left == 0 ? r->head : fill;
+  r->commit = left == 0 ? r->head : fill;
 }
 
 bool ring_is_open(const ring *r) { return r->open_left != 0; }

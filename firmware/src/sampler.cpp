@@ -107,14 +107,14 @@ void sampler_on_scan_done(const uint16_t readings[PROTOCOL_CHANNELS]) {
   for (uint8_t c = 0; c < PROTOCOL_CHANNELS; c++) sampler_on_reading(c, readings[c]);
 }
 
-bool sampler_peek(sampler_sample *out, uint8_t *count) {
+bool sampler_peek(sampler_sample *out, uint8_t first, uint8_t *count) {
   if (!sampler_busy) return false;
   /* While busy the tick ISR leaves seq and t_us alone, and the ADC ISR only adds readings beyond
    * the count read here: no need to disable interrupts. */
   uint8_t n = sampler_count;
   out->seq = sampler_scan.seq;
   out->t_us = sampler_scan.t_us;
-  for (uint8_t c = 0; c < n; c++) out->readings[c] = sampler_scan.readings[c];
+  for (uint8_t c = first; c < n; c++) out->readings[c] = sampler_scan.readings[c];
   *count = n;
   return true;
 }
@@ -129,7 +129,7 @@ bool sampler_ready(void) { return sampler_busy && sampler_count >= PROTOCOL_CHAN
 
 bool sampler_take(sampler_sample *out) {
   uint8_t n;
-  if (!sampler_peek(out, &n) || n < PROTOCOL_CHANNELS) return false;
+  if (!sampler_peek(out, 0, &n) || n < PROTOCOL_CHANNELS) return false;
   sampler_release();
   return true;
 }

@@ -61,9 +61,10 @@ void sampler_on_reading(uint8_t channel, uint16_t value);
 void sampler_on_scan_done(const uint16_t readings[PROTOCOL_CHANNELS]);
 
 /* Main loop: the scan of the current instant, finished or still running. False if none is running
- * or waiting for release; else *out gets its seq and t_us and its first *count readings (0..5, the
- * rest untouched). */
-bool sampler_peek(sampler_sample *out, uint8_t *count);
+ * or waiting for release; else *count is how many readings it has so far (0..5), and *out gets its
+ * seq and t_us and readings [first, *count) (the others untouched: a caller that follows the scan
+ * copies each reading once). */
+bool sampler_peek(sampler_sample *out, uint8_t first, uint8_t *count);
 
 /* Readings of the current scan so far (0..5), or -1 if there is no scan: what sampler_peek() would
  * report, cheap enough for the idle check. */

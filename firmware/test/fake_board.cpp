@@ -205,6 +205,8 @@ void board_pwm_write(uint8_t motor, uint8_t duty) {
 
 bool board_uart_write(const uint8_t *data, uint8_t len) { return ring_write(&board().tx, data, len); }
 
+bool board_uart_room(uint8_t len) { return ring_free(&board().tx) >= len; }
+
 bool board_uart_open(uint8_t len) { return ring_open(&board().tx, len); }
 
 void board_uart_append(const uint8_t *data, uint8_t len) { ring_append(&board().tx, data, len); }

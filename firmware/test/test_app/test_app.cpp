@@ -347,13 +347,25 @@ TEST(App, SafetyTripsAtTheDeadlineToTheMicrosecond) {
   EXPECT_EQ(safety_trips(), 1u);
 }
 
-TEST(App, NothingToDoMeansTheBoardMaySleep) {
+// The board wakes the loop itself for instants, readings, received bytes and the safety deadline;
+// what it must ask the app is whether a reply that waited for TX room fits now.
+TEST(App, TheBoardMaySleepUnlessAWaitingReplyNowFits) {
   fake::Device dev;
   dev.boot();
   dev.advance_ms(20);
   EXPECT_FALSE(app_has_work());
-  dev.send_burst("Q\n");
+  dev.host_reading = false;
+  dev.advance_ms(100);  // the TX ring fills with frames
+  dev.send("I\n");
+  dev.advance_ms(5);
+  EXPECT_FALSE(app_has_work());  // INFO waits, and there is no room for it
+  fake::Board &b = fake::board();
+  while (ring_readable(&b.tx) != 0) ring_get(&b.tx);  // the UART drains the ring (no pass runs)
   EXPECT_TRUE(app_has_work());
+  uint8_t used = ring_used(&b.tx);
+  app_poll(dev.micros());
+  EXPECT_FALSE(app_has_work());          // queued ...
+  EXPECT_GT(ring_used(&b.tx), used + 100);  // ... the whole INFO line
 }
 
 }  // namespace
