@@ -151,6 +151,9 @@ def run(args: argparse.Namespace, wall: dict) -> list[Row]:
             t_em = min(t_em, best_time(lambda: ProMP.fit(demos, k, method="em", max_iter=args.em_iter, tol=0.0),
                                        max(1, args.repeats // 3), args.clock_fn))
             if n_demos == max(args.demos):  # the goals are about wall-clock time: measure it too
+                # The floor of any fit: one pass over the samples (their sum of squares, which
+                # the fit needs anyway), ~31 MB at full size.
+                wall["read"] = best_time(lambda: [np.vdot(y, y) for y in demos], args.repeats, args.clock_fn)
                 wall[k] = (best_time(lambda: ProMP.fit(demos, k), args.repeats, time.perf_counter),
                            best_time(lambda: model.std_trajectory(n), args.repeats, time.perf_counter),
                            best_time(lambda: ProMP.fit(demos, k, method="em", max_iter=args.em_iter, tol=0.0),
@@ -337,7 +340,8 @@ def main(argv: list[str] | None = None) -> int:
         def walls(i):
             return ", ".join(fmt_ms(wall[k][i]) for k in args.basis)
         print(f"largest size ({max(args.demos)} demos), K={'/'.join(map(str, args.basis))}: "
-              f"fit {worst('fit (ridge)')} (wall {walls(0)}; goal < 10 ms), "
+              f"fit {worst('fit (ridge)')} (wall {walls(0)}; goal < 10 ms; reading the samples once "
+              f"takes {fmt_ms(wall['read'])}), "
               f"std {worst('std trajectory')} (wall {walls(1)}; goal < 50 ms), "
               f"peak {worst('peak memory')} (goal < 200 MB), "
               f"EM {worst(f'EM, {args.em_iter} iterations')} (wall {walls(2)}; goal < 1 s)")
