@@ -227,7 +227,7 @@ def fit(groups: list[DemoGroup], mean: np.ndarray, cov: np.ndarray | None, noise
     dk = mean.size
     k = dk // n_joints
     structured = None
-    if low_rank is not None:
+    if low_rank is not None and (cov is None or np.shape(low_rank)[1] <= dk // 3):
         structured = _LowRankPlusKron(prior_var * np.eye(k), np.asarray(low_rank, dtype=float))
     elif cov is None:
         raise ValueError("give cov or low_rank")
