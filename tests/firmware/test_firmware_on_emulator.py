@@ -242,3 +242,39 @@ def test_watchdog_switches_running_motors_off_in_a_stall():
     assert 500 + 250 < ms(wdt) < 500 + 280
     boots = [l for l in h.lines if l.startswith("BOOT ")]
     assert [b.split("reset=")[1] for b in boots] == ["EXTERNAL", "WATCHDOG"]
+
+
+def test_garbage_from_the_host_is_refused_and_changes_nothing(emu):
+    """Seeded junk on the host -> device line (bytes no command starts with, NULs, sync bytes, empty
+    and overlong lines): every line of it gets an ERR, the motors keep their last command, the
+    stream goes on without a lost frame, and the next good command works."""
+    rng = np.random.default_rng(7)
+    junk = rng.integers(0x80, 0x100, size=1500).astype(np.uint8)      # never an ASCII letter
+    junk[rng.choice(junk.size, 40, replace=False)] = 0x0A               # cut into lines ...
+    junk[rng.choice(junk.size, 30, replace=False)] = 0x00               # ... with NULs in them
+    junk[rng.choice(junk.size, 30, replace=False)] = 0xA5               # ... and frame sync bytes
+    junk = bytes(junk) + b"\n" + b"M" + b" 1" * 200 + b"\n"             # and one far too long line
+    expected = [line for line in junk.split(b"\n")[:-1] if line]        # empty lines are no commands
+    h = Host(emu)
+    try:
+        h.step(300)
+        h.write(b"T 5000\nM 10 20 30 40 50\n")
+        h.step(20)
+        h.write(junk)
+        h.step(400)
+        assert emu.pwm().tolist() == [10, 20, 30, 40, 50]
+        h.write(b"Q\nM 1 2 3 4 5\n")
+        h.step(50)
+    finally:
+        h.close()
+    replies = h.lines[2:]
+    assert replies[:2] == ["OK T", "OK M"]
+    errs = replies[2:-2]
+    assert len(errs) == len(expected)
+    assert all(r.startswith("ERR ") for r in errs)
+    assert errs[-1] == "ERR 4 TOOLONG"                                 # the overlong line
+    st = _status(replies[-2])
+    assert st["rx_rejected"] >= len(junk) - junk.count(b"\n") - 300
+    assert st["tx_dropped"] == 0 and st["overruns"] == 0 and st["safety_trips"] == 0
+    assert replies[-1] == "OK M" and emu.pwm().tolist() == [1, 2, 3, 4, 5]
+    assert h.dec.stats.lost == 0 and h.dec.stats.rejected == 0 and h.frames > 250
