@@ -168,9 +168,10 @@ class GaussianBasis:
         start, table = factors
         k, (nb, length) = self.n_basis, (start.shape[0], table.shape[1])
         g = np.empty((k, nb, length))
-        np.multiply(start.T[:, :, None], table[:, None, :], out=g)
-        g *= 1.0 / (start @ table)[None, :, :]
-        return g.reshape(k, nb * length)[:, :int(n_steps)]
+        np.einsum("bk,ki->kbi", start, table, out=g)  # faster than a broadcast multiply here
+        g = g.reshape(k, nb * length)
+        g *= 1.0 / (start @ table).reshape(1, -1)
+        return g[:, :int(n_steps)]
 
     def _transposed(self, z: np.ndarray) -> np.ndarray:
         """Basis values as (K, n): the long phase axis innermost makes every step a fast stride-1 loop."""
@@ -249,7 +250,6 @@ class SampledBasis:
         self.values = vt.T  # A, (n, K)
         self._vt = vt
         k, n = vt.shape
-        self.gram = vt @ vt.T  # A^T A, (K, K)
         self._blocks: np.ndarray | None = None
         block = max(16, (2 * n) // k)  # few large blocks: each block is one small matrix product
         n_blocks = n // block
@@ -270,6 +270,13 @@ class SampledBasis:
                 self._scatter = scatter
                 self._n_main = n_main
                 self._tail_t = np.ascontiguousarray(vt[:, n_main:])
+                # A^T A from the same blocks: (width x width) products instead of (K x n)(n x K).
+                gram = self._tail_t @ self._tail_t.T
+                for b, part in enumerate(np.matmul(self._blocks, self._blocks.transpose(0, 2, 1))):
+                    gram[lo[b]:lo[b] + width, lo[b]:lo[b] + width] += part
+                self.gram = 0.5 * (gram + gram.T)
+        if self._blocks is None:
+            self.gram = vt @ vt.T  # A^T A, (K, K)
 
     def project_many(self, arrays: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         """(sum of y^2, A^T y) for every (n, D) array; stops at the first non-finite sum of squares.
