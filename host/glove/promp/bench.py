@@ -12,7 +12,9 @@ timed on that many and scaled (marked with ~); --full-reference times all of the
 
 Times are CPU time of the process (--clock wall for elapsed time; the last line gives both for
 the largest size), best of --repeats runs (one run for the slow reference), with one BLAS thread
-for both libraries. Peak memory is measured with tracemalloc, which numpy reports its array
+for both libraries. With 16 or more demonstrations our fit reads them in two threads when two
+CPUs are there (ProMP.fit's workers): its CPU time counts both, its wall time is what a user
+waits. Peak memory is measured with tracemalloc, which numpy reports its array
 allocations to, in a separate run.
 """
 from __future__ import annotations
@@ -340,8 +342,8 @@ def main(argv: list[str] | None = None) -> int:
         def walls(i):
             return ", ".join(fmt_ms(wall[k][i]) for k in args.basis)
         print(f"largest size ({max(args.demos)} demos), K={'/'.join(map(str, args.basis))}: "
-              f"fit {worst('fit (ridge)')} (wall {walls(0)}; goal < 10 ms; reading the samples once "
-              f"takes {fmt_ms(wall['read'])}), "
+              f"fit wall {walls(0)} (goal < 10 ms; CPU {worst('fit (ridge)')} in its threads; "
+              f"reading the samples once takes {fmt_ms(wall['read'])} in one thread), "
               f"std {worst('std trajectory')} (wall {walls(1)}; goal < 50 ms), "
               f"peak {worst('peak memory')} (goal < 200 MB), "
               f"EM {worst(f'EM, {args.em_iter} iterations')} (wall {walls(2)}; goal < 1 s)")

@@ -11,6 +11,7 @@ formed.
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -135,7 +136,7 @@ class ProMP:
             basis: GaussianBasis | None = None, times: Sequence[np.ndarray] | None = None,
             ridge: float = 1e-12, prior_std: float = DEFAULT_PRIOR_STD, method: str = "ridge",
             prior_strength: float = 1.0, max_iter: int = 100, tol: float = 1e-9,
-            joint_names: Sequence[str] | None = None) -> "ProMP":
+            joint_names: Sequence[str] | None = None, workers: int | None = None) -> "ProMP":
         """Learn a ProMP from demonstrations, each an array (T_i, D); lengths may differ.
 
         Each demonstration is mapped to phase [0, 1] (evenly spaced, or from its sample `times`).
@@ -152,6 +153,10 @@ class ProMP:
         method="em": maximum a posteriori by expectation-maximization with observation noise,
         started from the ridge estimate; the prior on Sigma_w is worth `prior_strength`
         demonstrations of spread prior_std (prior_strength=0: maximum likelihood).
+
+        workers: threads that read the demonstrations (the fit's largest cost with many of them);
+        None picks two when there are 16 or more demonstrations and two CPUs, else one. The result
+        does not depend on it.
         """
         if method not in ("ridge", "em"):
             raise ValueError(f"method must be 'ridge' or 'em', got {method!r}")
@@ -164,7 +169,9 @@ class ProMP:
         if method == "em" and prior_std == 0:
             raise ValueError("EM needs prior_std > 0: it starts from a full-rank covariance")
         basis = basis if basis is not None else GaussianBasis(n_basis)
-        groups, n_joints = _statistics(demos, basis, times, ridge)
+        if workers is not None and (int(workers) != workers or workers < 1):
+            raise ValueError(f"workers must be a positive integer, got {workers}")
+        groups, n_joints = _statistics(demos, basis, times, ridge, workers)
         k = basis.n_basis
         n_demos = sum(len(g.sq) for g in groups)
 
@@ -448,7 +455,21 @@ def _diag_quadratic(values: np.ndarray, cov: np.ndarray, d: int) -> np.ndarray:
     return np.maximum(out, 0.0)
 
 
-def _statistics(demos, basis: GaussianBasis, times, ridge: float) -> tuple[list[em.DemoGroup], int]:
+def _workers(n_demos: int) -> int:
+    """Threads for reading n_demos demonstrations: two once there are enough to share (reading them
+    is bound by one core's memory bandwidth, which a second core nearly doubles; more add little),
+    if this process may run on two CPUs."""
+    if n_demos < 16:
+        return 1
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cpus = os.cpu_count() or 1
+    return min(2, cpus)
+
+
+def _statistics(demos, basis: GaussianBasis, times, ridge: float,
+                workers: int | None = None) -> tuple[list[em.DemoGroup], int]:
     """Validate the demonstrations and reduce them to regression statistics, grouped by phase grid."""
     if isinstance(demos, np.ndarray) and demos.ndim == 3:
         arrays = list(demos)
@@ -500,7 +521,8 @@ def _statistics(demos, basis: GaussianBasis, times, ridge: float) -> tuple[list[
             sq = np.einsum("nij,nij->n", y, y)
             rhs = sampled.project(y).transpose(0, 2, 1).reshape(len(members), -1)  # (N, D K)
         else:
-            sq, rhs = sampled.project_many([np.asarray(arrays[i], dtype=float) for i in members])
+            sq, rhs = sampled.project_many([np.asarray(arrays[i], dtype=float) for i in members],
+                                           workers=_workers(len(members)) if workers is None else workers)
         if not np.all(np.isfinite(sq)):
             for i in members:
                 bad = np.argwhere(~np.isfinite(np.asarray(arrays[i], dtype=float)))

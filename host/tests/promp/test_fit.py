@@ -172,3 +172,23 @@ def test_banded_statistics_equal_the_dense_products():
         assert np.allclose(sq, [np.vdot(y, y) for y in demos], rtol=1e-15)
         plain = SampledBasis(GaussianBasis(20), n, banded=False).project_many(demos)[1]
         assert np.abs(plain - dense).max() <= 1e-13 * np.abs(dense).max()
+
+
+def test_reading_the_demonstrations_in_threads_changes_nothing():
+    """workers splits the demonstrations between threads; the fit is the same bit for bit, and a
+    NaN in either thread's share is still found and reported."""
+    demos = make_demos(40, 5, 700, seed=3)
+    one = ProMP.fit(demos, n_basis=12, workers=1)
+    for workers in (2, 3, None):
+        other = ProMP.fit(demos, n_basis=12, workers=workers)
+        assert np.array_equal(one.weight_mean, other.weight_mean)
+        assert np.array_equal(one.weight_cov, other.weight_cov)
+        assert one.noise_var == other.noise_var
+    for i in (3, 37):  # in the first and in the last share
+        bad = [d.copy() for d in demos]
+        bad[i][100, 2] = np.nan
+        with pytest.raises(ValueError, match=f"demonstration {i} has a NaN or infinite value at sample 100, joint 2"):
+            ProMP.fit(bad, n_basis=12, workers=2)
+    for workers in (0, -1, 1.5):
+        with pytest.raises(ValueError, match="workers"):
+            ProMP.fit(demos, n_basis=12, workers=workers)
