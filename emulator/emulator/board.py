@@ -56,6 +56,9 @@ class EmulatorConfig:
     # Timers 2-5 only drive motors or are unused: their duty is read from the registers. True
     # makes simavr simulate every compare match and overflow of them (much slower).
     simulate_idle_timers: bool = False
+    # The Mega's stk500v2 bootloader clears the reset flags (MCUSR) before the firmware starts; True
+    # emulates that, so the firmware must recognise a watchdog reset by its RAM marker.
+    bootloader_clears_reset_flags: bool = False
     initial_mv: float = field(default_factory=lambda: float(Operator().mv()))  # an open hand
 
 
@@ -116,6 +119,7 @@ class Emulator:
         self._lib.gs_set_reset_on_open(handle, int(self.config.reset_on_open),
                                        int(self.config.open_guard_ms))
         self._lib.gs_simulate_motor_timers(handle, int(self.config.simulate_idle_timers))
+        self._lib.gs_set_bootloader_clears_mcusr(handle, int(self.config.bootloader_clears_reset_flags))
         self._lib.gs_link_config(handle, int(self.config.block_when_full),
                                  int(self.config.link_buffer),
                                  int(self.config.block_timeout_s * 1000))

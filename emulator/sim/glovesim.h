@@ -115,6 +115,9 @@ uint64_t gs_cycle(gs_t *g);
 uint32_t gs_frequency(gs_t *g);
 void gs_reset(gs_t *g, uint8_t mcusr);  /* reset now; the firmware sees MCUSR = mcusr */
 void gs_set_reset_on_open(gs_t *g, int on, uint32_t guard_ms);
+/* 1: after every reset MCUSR reads 0, as on a board whose bootloader clears it before jumping to
+ * the firmware (the Mega's stk500v2 does); the trace still records the hardware's flags. */
+void gs_set_bootloader_clears_mcusr(gs_t *g, int on);
 /* 1: let simavr run Timers 3/4 cycle by cycle (slow); 0 (default): duty from their registers. */
 void gs_simulate_motor_timers(gs_t *g, int on);
 

@@ -65,6 +65,7 @@ struct gs {
 	int reset_ours;      /* the reset in progress was requested by us */
 	unsigned seen_opens;
 	int reset_on_open;
+	int bootloader_clears_mcusr; /* as the Mega's stk500v2 bootloader does before the firmware runs */
 	uint32_t open_guard_ms;
 	int crashed;
 
@@ -446,7 +447,9 @@ static void after_reset(gs_t *g)
 	g->rx_pumping = 0; /* the reset cancelled it */
 	rx_pump_start(g);
 	pwm_update(g);
-	trace(g, GS_EV_RESET, 0, avr->data[REG_MCUSR], 0, avr->cycle);
+	trace(g, GS_EV_RESET, 0, avr->data[REG_MCUSR], 0, avr->cycle); /* the hardware's flags */
+	if (g->bootloader_clears_mcusr)
+		avr->data[REG_MCUSR] = 0; /* what the firmware then finds */
 }
 
 static void do_reset(gs_t *g, uint8_t mcusr)
@@ -849,6 +852,13 @@ void gs_simulate_motor_timers(gs_t *g, int on)
 {
 	pthread_mutex_lock(&g->lock);
 	g->simulate_motor_timers = on; /* takes effect at the firmware's next TCCRnA/B write */
+	pthread_mutex_unlock(&g->lock);
+}
+
+void gs_set_bootloader_clears_mcusr(gs_t *g, int on)
+{
+	pthread_mutex_lock(&g->lock);
+	g->bootloader_clears_mcusr = on;
 	pthread_mutex_unlock(&g->lock);
 }
 

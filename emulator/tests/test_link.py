@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import serial
 
-from emulator import Emulator, signals
+from emulator import Emulator, EmulatorConfig, signals
 from emulator.measure import rx_line_ends, wire_frames
 from emulator.trace import ADC, PWM, RESET, RX, TX
 from glove.client import GloveClient
@@ -220,6 +220,26 @@ def test_watchdog_resets_a_stalled_firmware_and_the_banner_says_so(stall_elf):
         gap_ms = (int(resets["cycle"][-1]) - int(resets["cycle"][0])) / emu.frequency * 1e3
         assert 500 + 250 <= gap_ms < 500 + 256 + 30   # boot, stall at 500 ms, ~256 ms watchdog
         assert resets["value"][-1] & 0x08           # WDRF
+
+
+def test_a_bootloader_that_clears_the_reset_flags_still_lets_the_banner_say_watchdog(stall_elf):
+    """The Mega's stk500v2 bootloader clears MCUSR before the firmware runs: the flags are gone
+    (the first banner says UNKNOWN), and only the marker the watchdog interrupt leaves in RAM tells
+    the next boot it was the watchdog."""
+    config = EmulatorConfig(bootloader_clears_reset_flags=True)
+    with Emulator(stall_elf, config) as emu, serial.Serial(emu.port, 115200, timeout=2.0) as host:
+        emu.wait_port_open()
+        emu.start_trace([RESET])
+        dec = FrameDecoder()
+        emu.advance(1500)
+        out = dec.feed(host.read(emu.counters().delivered))
+        boots = [l for l in out.lines if l.startswith("BOOT ")]
+        assert [b.split("reset=")[1] for b in boots] == ["UNKNOWN", "WATCHDOG"]
+        resets = emu.take_trace().of(RESET)
+        assert list(resets["value"][-2:]) == [0x02, 0x08]  # the hardware's flags: EXTRF, then WDRF
+        assert emu.read_symbol("_ZL11board_mcusr") == b"\x08"  # its flags: WDRF from the marker alone
+        k = out.lines.index(boots[1])
+        assert len(out) - out.line_at[k] > 200             # and no stall after it: streaming
 
 
 def _lockstep_host(emu):
