@@ -483,9 +483,11 @@ def _statistics(demos, basis: GaussianBasis, times, ridge: float,
         raise ValueError(f"{len(times)} time vectors for {len(arrays)} demonstrations")
     k = basis.n_basis
     n_joints = None
-    shapes = []
-    for i, demo in enumerate(arrays):
-        shape = np.shape(demo)
+    all_shapes = [np.shape(demo) for demo in arrays]
+    first_of_shape: dict = {}  # each distinct shape is checked once, at its first demonstration
+    for i, shape in enumerate(all_shapes):
+        first_of_shape.setdefault(shape, i)
+    for shape, i in first_of_shape.items():  # in order of first appearance: demo 0 comes first
         if len(shape) != 2:
             raise ValueError(f"demonstration {i} must be a (samples, joints) array, got shape {shape}")
         if n_joints is None:
@@ -499,7 +501,7 @@ def _statistics(demos, basis: GaussianBasis, times, ridge: float,
         if shape[0] < k and ridge <= 1e-8:
             raise ValueError(f"demonstration {i} has {shape[0]} samples, fewer than the {k} basis "
                              "functions: lower n_basis or give a ridge > 1e-8")
-        shapes.append(shape[0])
+    shapes = [shape[0] for shape in all_shapes]
 
     def phase_of(i: int):
         if times is None:
