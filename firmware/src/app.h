@@ -4,14 +4,19 @@
  * whole against a fake board and a fake clock. The board's entry point (main.cpp: setup()/loop())
  * calls app_init() once after reset and app_poll() on every pass of the main loop.
  *
- * The main loop never blocks. Each pass:
+ * The main loop never blocks, and the board runs a pass only when an interrupt brought work (a
+ * sampling instant, a channel's reading, a received byte, the safety deadline) or app_has_work()
+ * says so. Each pass:
  *   1. the safety timeout is checked (timed in microseconds: the board wakes the loop at the
  *      deadline of the last motor command);
- *   2. a finished scan becomes a sample frame in the TX ring, or is dropped whole and counted
- *      (tx_dropped) if the ring has no room;
- *   3. received bytes go to the command parser; a completed line is applied and its reply queued.
- *      If the TX ring has no room for the reply, it waits (and no more bytes are read) until the
- *      UART has drained enough: replies are never dropped, and they stay in order. */
+ *   2. the current scan's frame is written as far as the scan has got: at the sampling instant its
+ *      whole room is taken in the TX ring and its header queued (or it is dropped whole and
+ *      counted, tx_dropped, if there is no room), then each reading as soon as it is converted,
+ *      and the CRC after the last one. The UART sends each piece at once;
+ *   3. received bytes go to the command parser; a completed line is applied at once and its reply
+ *      queued (behind the frame being written, if one is: messages are never torn). If the TX
+ *      ring has no room for the reply, it waits (and no more bytes are read) until the UART has
+ *      drained enough: replies are never dropped, and they stay in order. */
 #ifndef APP_H
 #define APP_H
 
