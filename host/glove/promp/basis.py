@@ -29,11 +29,16 @@ def movement_primitives_width(n_basis: int, overlap: float = 0.7) -> float:
     return -1.0 / (8.0 * n_basis**2 * np.log(overlap))
 
 
-def phase_grid(n_steps: int) -> np.ndarray:
-    """n_steps phases evenly spaced over [0, 1], both ends included (how demonstrations are mapped)."""
+def check_steps(n_steps: int) -> int:
+    """n_steps as an int, or ValueError if it is no whole number of at least 2 steps."""
     if int(n_steps) != n_steps or n_steps < 2:
         raise ValueError(f"a trajectory needs at least 2 steps, got {n_steps}")
-    return np.linspace(0.0, 1.0, int(n_steps))
+    return int(n_steps)
+
+
+def phase_grid(n_steps: int) -> np.ndarray:
+    """n_steps phases evenly spaced over [0, 1], both ends included (how demonstrations are mapped)."""
+    return np.linspace(0.0, 1.0, check_steps(n_steps))
 
 
 def reproduction_phase(duration: float = 15.0, rate: float = 200.0) -> np.ndarray:
@@ -124,11 +129,17 @@ class GaussianBasis:
             return self(phase_grid(n_steps)) @ w
         start, table = factors  # (nb, K), (K, L)
         nb, length = start.shape[0], table.shape[1]
-        # rows (j, b) of the left factor: weight j of every basis function, scaled for block b
-        scaled = np.multiply(w.T[:, None, :], start[None, :, :]).reshape(-1, self.n_basis)
-        out = (scaled @ table).reshape(w.shape[1], nb * length)  # (m, padded n), unnormalized
-        out *= 1.0 / (start @ table).reshape(1, -1)  # row sums of the unnormalized basis values
-        return out[:, :int(n_steps)].T
+        m = w.shape[1]
+        # Rows (j, b) of the left factor: weight j of every basis function, scaled for block b;
+        # then the blocks' own rows (weight 1), whose products are the row sums of the
+        # unnormalized basis values: numerator and normalization in one product.
+        left = np.empty((m + 1, nb, self.n_basis))
+        np.multiply(w.T[:, None, :], start[None, :, :], out=left[:m])
+        left[m] = start
+        out = (left.reshape(-1, self.n_basis) @ table).reshape(m + 1, nb * length)
+        values = out[:m]
+        values *= 1.0 / out[m]
+        return values[:, :int(n_steps)].T
 
     def _grid_factors(self, n_steps: int) -> tuple[np.ndarray, np.ndarray] | None:
         """Factors of the unnormalized basis values on phase_grid(n): (start (nb, K), table (K, L)).
@@ -161,7 +172,13 @@ class GaussianBasis:
         exponent -= exponent.max(axis=1, keepdims=True)
         start = np.exp(exponent)
         start[exponent < _START_FLOOR] = 0.0
-        table = np.exp(np.multiply.outer((c - mid) * (delta / self.width), np.arange(length)))
+        # table[k, i] = exp(a_k i): exp(a_k (i mod 16)) times exp(a_k 16 (i div 16)), 16 + L/16
+        # exponentials per basis function instead of L, each entry within two roundings of exp.
+        a = (c - mid) * (delta / self.width)
+        step = min(16, length)  # |a| L stays within the span: so does every partial exponent
+        fine = np.exp(np.multiply.outer(a, np.arange(step)))                   # (K, 16)
+        coarse = np.exp(np.multiply.outer(a, np.arange(0, length, step)))      # (K, ceil(L / 16))
+        table = np.multiply(coarse[:, :, None], fine[:, None, :]).reshape(c.size, -1)[:, :length]
         return start, table
 
     def _grid_transposed(self, n_steps: int, factors: tuple[np.ndarray, np.ndarray]) -> np.ndarray:

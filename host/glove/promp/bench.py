@@ -11,7 +11,8 @@ reference's fit is independent per demonstration, so beyond --reference-demos de
 timed on that many and scaled (marked with ~); --full-reference times all of them.
 
 Times are CPU time of the process (--clock wall for elapsed time; the last line gives both for
-the largest size), best of --repeats runs (one run for the slow reference), with one BLAS thread
+the largest size), best of --repeats runs or more (calls under ~7 ms are repeated for 50 ms; one
+run for the slow reference), with one BLAS thread
 for both libraries. With 16 or more demonstrations our fit reads them in two threads when two
 CPUs are there (ProMP.fit's workers): its CPU time counts both, its wall time is what a user
 waits. Peak memory is measured with tracemalloc, which numpy reports its array
@@ -47,14 +48,21 @@ def make_demos(n_demos: int, n_joints: int, n_steps: int, seed: int = 0) -> list
     return demos
 
 
-def best_time(fn: Callable[[], object], repeats: int, clock: Callable[[], float] = time.process_time) -> float:
-    """Best time of `repeats` calls after one warm-up call, in seconds, on `clock`."""
+def best_time(fn: Callable[[], object], repeats: int, clock: Callable[[], float] = time.process_time,
+              min_total: float = 0.05, max_calls: int = 500) -> float:
+    """Best time of at least `repeats` calls after one warm-up call, in seconds, on `clock`.
+
+    Short calls are repeated until min_total seconds have been timed (at most max_calls): a call of
+    0.1 ms is timed hundreds of times, so that one interrupt or a cache emptied by the previous
+    measurement does not decide its figure.
+    """
     fn()
-    best = np.inf
-    for _ in range(repeats):
+    best, total, calls = np.inf, 0.0, 0
+    while calls < repeats or (total < min_total and calls < max_calls):
         t0 = clock()
         fn()
-        best = min(best, clock() - t0)
+        took = clock() - t0
+        best, total, calls = min(best, took), total + took, calls + 1
     return best
 
 
@@ -326,7 +334,7 @@ def main(argv: list[str] | None = None) -> int:
     args.clock_fn = time.process_time if args.clock == "cpu" else time.perf_counter
     print(f"ProMP bench: {args.joints} joints x {args.samples} samples per demonstration, "
           f"same length; {'CPU' if args.clock == 'cpu' else 'wall-clock'} times, ours best of "
-          f"{args.repeats}, movement_primitives 1 run; OPENBLAS_NUM_THREADS="
+          f"{args.repeats} or of 50 ms of calls, movement_primitives 1 run; OPENBLAS_NUM_THREADS="
           f"{os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}, {os.cpu_count()} cpus, load "
           f"{os.getloadavg()[0]:.1f}")
     wall: dict = {}

@@ -19,7 +19,7 @@ import numpy as np
 from scipy import linalg
 
 from . import em
-from .basis import GaussianBasis, SampledBasis, _check_phase, phase_grid, reproduction_phase
+from .basis import GaussianBasis, SampledBasis, _check_phase, check_steps, phase_grid, reproduction_phase
 
 # Default standard deviation of the isotropic prior added to every weight (see ProMP.fit).
 DEFAULT_PRIOR_STD = 1e-2
@@ -254,7 +254,7 @@ class ProMP:
             # building it. Asked again, the grid is worth caching (a controller's loop).
             key = ("mean", int(steps))
             if key not in self._grid_cache:
-                phase_grid(steps)  # validates steps
+                check_steps(steps)
                 if len(self._grid_cache) >= 4:
                     self._grid_cache.pop(next(iter(self._grid_cache)))
                 self._grid_cache[key] = None
