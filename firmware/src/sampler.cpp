@@ -103,10 +103,6 @@ void sampler_on_reading(uint8_t channel, uint16_t value) {
   sampler_count = (uint8_t)(count + 1); /* publishes the reading stored above */
 }
 
-void sampler_on_scan_done(const uint16_t readings[PROTOCOL_CHANNELS]) {
-  for (uint8_t c = 0; c < PROTOCOL_CHANNELS; c++) sampler_on_reading(c, readings[c]);
-}
-
 bool sampler_peek(sampler_sample *out, uint8_t first, uint8_t *count) {
   if (!sampler_busy) return false;
   /* While busy the tick ISR leaves seq and t_us alone, and the ADC ISR only adds readings beyond
@@ -123,15 +119,6 @@ int8_t sampler_progress(void) { return sampler_busy ? (int8_t)sampler_count : (i
 
 void sampler_release(void) {
   sampler_busy = 0; /* the next tick may start a scan */
-}
-
-bool sampler_ready(void) { return sampler_busy && sampler_count >= PROTOCOL_CHANNELS; }
-
-bool sampler_take(sampler_sample *out) {
-  uint8_t n;
-  if (!sampler_peek(out, 0, &n) || n < PROTOCOL_CHANNELS) return false;
-  sampler_release();
-  return true;
 }
 
 void sampler_counters(uint32_t *frames, uint32_t *overruns) {

@@ -57,9 +57,6 @@ void sampler_on_tick(void);
  * out of order, or with no scan running, is ignored. */
 void sampler_on_reading(uint8_t channel, uint16_t value);
 
-/* All five readings at once (as if each had been reported with sampler_on_reading()). */
-void sampler_on_scan_done(const uint16_t readings[PROTOCOL_CHANNELS]);
-
 /* Main loop: the scan of the current instant, finished or still running. False if none is running
  * or waiting for release; else *count is how many readings it has so far (0..5), and *out gets its
  * seq and t_us and readings [first, *count) (the others untouched: a caller that follows the scan
@@ -72,12 +69,6 @@ int8_t sampler_progress(void);
 
 /* Main loop: done with the current scan; the next instant may start one. */
 void sampler_release(void);
-
-/* Main loop: if the current scan has finished, copy it out, release it, and return true. */
-bool sampler_take(sampler_sample *out);
-
-/* True if the current scan has finished and waits for release. */
-bool sampler_ready(void);
 
 /* Counters since sampler_init(), read atomically. */
 void sampler_counters(uint32_t *frames, uint32_t *overruns);

@@ -1,8 +1,10 @@
 // The sampler on its own, driven the way the ISRs drive it: period arithmetic, exact timestamps with
-// the half-microsecond carry, sequence wrap, overrun counting and rate changes.
+// the half-microsecond carry, sequence wrap, overrun counting, rate changes, and a scan read while
+// it runs.
 #include <gmock/gmock.h>
 
 #include <cmath>
+#include <vector>
 
 #include "config.h"
 #include "fake_board.h"
@@ -12,15 +14,29 @@ namespace {
 
 const uint16_t kReadings[5] = {1, 2, 3, 4, 5};
 
+// The ADC ISR's part for a whole scan: every channel's reading in turn.
+void scan_done(const uint16_t readings[PROTOCOL_CHANNELS]) {
+  for (uint8_t c = 0; c < PROTOCOL_CHANNELS; c++) sampler_on_reading(c, readings[c]);
+}
+
+// The main loop's part for a finished scan: copy it out and release it; false if there is no
+// finished scan.
+bool take(sampler_sample *out) {
+  uint8_t n;
+  if (!sampler_peek(out, 0, &n) || n < PROTOCOL_CHANNELS) return false;
+  sampler_release();
+  return true;
+}
+
 class Sampler : public ::testing::Test {
  protected:
   void SetUp() override { fake::reset_board(); }
   // One instant whose scan completes and is taken; returns the sample.
   sampler_sample instant() {
     sampler_on_tick();
-    sampler_on_scan_done(kReadings);
+    scan_done(kReadings);
     sampler_sample s{};
-    EXPECT_TRUE(sampler_take(&s));
+    EXPECT_TRUE(take(&s));
     return s;
   }
 };
@@ -121,9 +137,9 @@ TEST_F(Sampler, ATickDuringAScanIsAnOverrunThatSpendsItsSeq) {
   sampler_on_tick();                             // seq 2: scan 1 still running -> overrun
   sampler_on_tick();                             // seq 3: overrun
   EXPECT_EQ(fake::board().scans_started, 2u);    // no scan was started for them
-  sampler_on_scan_done(kReadings);
+  scan_done(kReadings);
   sampler_sample s{};
-  ASSERT_TRUE(sampler_take(&s));
+  ASSERT_TRUE(take(&s));
   EXPECT_EQ(s.seq, 1);
   EXPECT_EQ(s.t_us, 2857u);
   s = instant();                                 // seq 4 at its nominal time
@@ -138,31 +154,68 @@ TEST_F(Sampler, ATickDuringAScanIsAnOverrunThatSpendsItsSeq) {
 TEST_F(Sampler, AFinishedScanNotYetTakenAlsoBlocksTheNextInstant) {
   sampler_init(350);
   sampler_on_tick();
-  sampler_on_scan_done(kReadings);  // ready, main has not taken it
+  scan_done(kReadings);  // ready, main has not taken it
   sampler_on_tick();
   uint32_t frames, overruns;
   sampler_counters(&frames, &overruns);
   EXPECT_EQ(overruns, 1u);
   sampler_sample s{};
-  ASSERT_TRUE(sampler_take(&s));
+  ASSERT_TRUE(take(&s));
   EXPECT_EQ(s.seq, 0);  // the first scan's data was not overwritten
-  EXPECT_FALSE(sampler_take(&s));
+  EXPECT_FALSE(take(&s));
 }
 
 TEST_F(Sampler, AStrayScanDoneIsIgnored) {
   sampler_init(350);
-  sampler_on_scan_done(kReadings);
+  scan_done(kReadings);
   sampler_sample s{};
-  EXPECT_FALSE(sampler_take(&s));
+  EXPECT_FALSE(take(&s));
+}
+
+TEST_F(Sampler, ARunningScanIsReadReadingByReadingUntilReleased) {
+  sampler_init(350);
+  sampler_sample s{};
+  uint8_t n = 99;
+  EXPECT_FALSE(sampler_peek(&s, 0, &n));     // no scan yet
+  EXPECT_EQ(sampler_progress(), -1);
+  sampler_on_tick();
+  ASSERT_TRUE(sampler_peek(&s, 0, &n));      // the header is there before any reading
+  EXPECT_EQ(n, 0);
+  EXPECT_EQ(s.seq, 0);
+  EXPECT_EQ(sampler_progress(), 0);
+  sampler_on_reading(1, 77);                 // out of order: ignored
+  EXPECT_EQ(sampler_progress(), 0);
+  sampler_on_reading(0, 10);
+  sampler_on_reading(1, 11);
+  s.readings[0] = 0xFFFF;
+  ASSERT_TRUE(sampler_peek(&s, 1, &n));      // copies from reading 1 on
+  EXPECT_EQ(n, 2);
+  EXPECT_EQ(s.readings[0], 0xFFFF);
+  EXPECT_EQ(s.readings[1], 11);
+  for (uint8_t c = 2; c < PROTOCOL_CHANNELS; c++) sampler_on_reading(c, static_cast<uint16_t>(10 + c));
+  sampler_on_reading(4, 99);                 // past the last channel: ignored
+  ASSERT_TRUE(sampler_peek(&s, 0, &n));
+  EXPECT_EQ(n, 5);
+  EXPECT_THAT(std::vector<uint16_t>(s.readings, s.readings + 5), ::testing::ElementsAre(10, 11, 12, 13, 14));
+  sampler_on_tick();                         // not released yet: an overrun
+  uint32_t frames, overruns;
+  sampler_counters(&frames, &overruns);
+  EXPECT_EQ(overruns, 1u);
+  sampler_release();
+  EXPECT_FALSE(sampler_peek(&s, 0, &n));
+  sampler_on_tick();                         // seq 2 starts a scan again
+  ASSERT_TRUE(sampler_peek(&s, 0, &n));
+  EXPECT_EQ(s.seq, 2);
+  EXPECT_EQ(n, 0);
 }
 
 TEST_F(Sampler, ChangingTheRateStartsANewPeriodFromNow) {
   sampler_init(350);
   fake::board().now = 0;
   board_timer_start(sampler_period_ticks());   // instant 0 at t = 0
-  sampler_on_scan_done(kReadings);
+  scan_done(kReadings);
   sampler_sample s{};
-  ASSERT_TRUE(sampler_take(&s));
+  ASSERT_TRUE(take(&s));
   fake::board().now = 1001;                    // 500.5 us later the host sends R 100
   sampler_set_rate(100);
   EXPECT_EQ(sampler_rate_hz(), 100);
