@@ -10,7 +10,7 @@ so it does not depend on how busy the machine is.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np

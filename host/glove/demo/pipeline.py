@@ -16,7 +16,6 @@ from pathlib import Path
 
 import numpy as np
 
-from glove.calibration import Calibration
 from glove.promp import ProMP, save
 from glove.recording import Recording
 from glove.robot.backend import MujocoBackend

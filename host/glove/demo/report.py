@@ -173,7 +173,7 @@ def _fmt(v) -> str:
 
 
 def write_markdown(m: dict, out: Path) -> Path:
-    L = [f"# Cup stacking through the glove: demo report", "",
+    L = ["# Cup stacking through the glove: demo report", "",
          f"`{m.get('command', '')}` on {m.get('created', '')}: {m.get('glove', '')}. "
          f"Overall: **{'OK' if m.get('ok') else 'FAILED'}**, {m.get('wall_s', {}).get('total', '?')} s wall.", ""]
     st = m.get("stream", {})

@@ -179,7 +179,6 @@ def _structured_terms(groups: list[DemoGroup], mean: np.ndarray, cov: _LowRankPl
     Returns per group (post_mean, trace_gp, loglik, (H, Z R^-T) with E = R^-T R^-1), then
     (log|Sigma|, tr Sigma^-1) for the prior.
     """
-    k = cov.block.shape[0]
     u = cov.low
     a_inv, logdet_a = spd_inverse(cov.block)
     y = _block_apply(a_inv, u, n_joints)  # (I (x) A^-1) U

@@ -13,13 +13,16 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 from scipy import linalg
 
 from . import em
 from .basis import GaussianBasis, SampledBasis, _check_phase, check_steps, phase_grid, reproduction_phase
+
+if TYPE_CHECKING:  # only for the annotations: gains imports this module
+    from .gains import ImpedanceLimits
 
 # Default standard deviation of the isotropic prior added to every weight (see ProMP.fit).
 DEFAULT_PRIOR_STD = 1e-2
