@@ -282,10 +282,6 @@ class SampledBasis:
             if width <= 0.75 * k:
                 lo = np.minimum(lo, k - width)
                 self._blocks = np.stack([main[lo[b]:lo[b] + width, b, :] for b in range(n_blocks)])
-                cols = lo[:, None] + np.arange(width)[None, :]  # (n_blocks, width)
-                scatter = np.zeros((k, n_blocks * width))
-                scatter[cols.ravel(), np.arange(n_blocks * width)] = 1.0
-                self._scatter = scatter
                 self._lo = [int(x) for x in lo]  # block b's products go to basis rows lo[b]..
                 self._n_main = n_main
                 self._tail_t = np.ascontiguousarray(vt[:, n_main:])
@@ -350,12 +346,7 @@ class SampledBasis:
                 t.join()
         if not np.all(np.isfinite(sq)):
             return sq, np.full((count, d * k), np.nan)
-        # The blocks' sums, one slice addition per block into the rows of its basis functions
-        # (a quarter of the time of multiplying by the 0/1 scatter matrix).
-        out_t = np.zeros((k, count * d))
-        by_block = parts.reshape(nb, width, count * d)
-        for b, lo in enumerate(self._lo):
-            out_t[lo:lo + width] += by_block[b]
+        out_t = self._sum_blocks(parts.reshape(nb, width, count * d))
         if tail is not None:
             out_t += tail.transpose(1, 0, 2).reshape(k, count * d)
         return sq, out_t.T.reshape(count, d * k)  # (N D, K) rows -> (N, D K)
@@ -368,8 +359,19 @@ class SampledBasis:
         lead = y.shape[:-2]
         d = y.shape[-1]
         main = y[..., : self._n_main, :].reshape(*lead, nb, block, d)
-        parts = np.matmul(self._blocks, main).reshape(*lead, nb * width, d)
-        out = np.matmul(self._scatter, parts)
+        parts = np.matmul(self._blocks, main)  # (*lead, nb, width, d)
+        by_block = np.moveaxis(parts, (-3, -2), (0, 1)).reshape(nb, width, -1)  # (nb, width, lead d)
+        out = np.moveaxis(self._sum_blocks(by_block).reshape(-1, *lead, d), 0, -2)  # (*lead, K, d)
         if self._n_main < y.shape[-2]:
             out += np.matmul(self._tail_t, y[..., self._n_main:, :])
+        return out
+
+    def _sum_blocks(self, by_block: np.ndarray) -> np.ndarray:
+        """(K, M) sums of the blocks' products (nb, width, M): one slice addition per block into
+        the rows of its basis functions (a quarter of the time of a product with a 0/1 scatter
+        matrix)."""
+        out = np.zeros((self.values.shape[1], by_block.shape[2]))
+        width = by_block.shape[1]
+        for b, lo in enumerate(self._lo):
+            out[lo:lo + width] += by_block[b]
         return out

@@ -172,6 +172,8 @@ def test_banded_statistics_equal_the_dense_products():
         assert np.allclose(sq, [np.vdot(y, y) for y in demos], rtol=1e-15)
         plain = SampledBasis(GaussianBasis(20), n, banded=False).project_many(demos)[1]
         assert np.abs(plain - dense).max() <= 1e-13 * np.abs(dense).max()
+        stack = sampled.project(np.stack(demos))  # the stacked-array path: (N, K, D)
+        assert np.abs(stack.transpose(0, 2, 1).reshape(len(demos), -1) - dense).max() <= 1e-13 * np.abs(dense).max()
 
 
 def test_reading_the_demonstrations_in_threads_changes_nothing():
